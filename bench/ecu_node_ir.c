@@ -32,7 +32,7 @@ int main(int argc, char **argv)
         st.time_us = 1000u * (uint64_t)i;
         unstick_can_frame_t t = {.id = UNSTICK_CAN_SIM_TIME_FRAME_ID, .len = 8};
         (void)unstick_can_sim_time_pack(t.data, &st, 8);
-        (void)unstick_e2e_protect_next(&tx_time, UNSTICK_CAN_SIM_TIME_FRAME_ID, t.data);
+        (void)unstick_e2e_protect_next(&tx_time, UNSTICK_CAN_SIM_TIME_FRAME_ID, t.data, NULL, 0u);
         (void)unstick_ecu_node_rx(&node, &t, 0u, out);
 
         struct unstick_can_plant_state_t ps;
@@ -42,7 +42,10 @@ int main(int argc, char **argv)
         ps.seq = (uint8_t)(i % 128);
         unstick_can_frame_t in = {.id = UNSTICK_CAN_PLANT_STATE_FRAME_ID, .len = 8};
         (void)unstick_can_plant_state_pack(in.data, &ps, 8);
-        (void)unstick_e2e_protect_next(&tx_state, UNSTICK_CAN_PLANT_STATE_FRAME_ID, in.data);
+        uint8_t implicit[UNSTICK_E2E_TIME_IMPLICIT_LEN]; /* the SimTime just sent */
+        (void)unstick_e2e_time_implicit(st.time_us, implicit);
+        (void)unstick_e2e_protect_next(&tx_state, UNSTICK_CAN_PLANT_STATE_FRAME_ID, in.data,
+                                       implicit, UNSTICK_E2E_TIME_IMPLICIT_LEN);
         answers += unstick_ecu_node_rx(&node, &in, 0u, out) > 0;
     }
     printf("%ld answers, %lu impulses\n", answers,

@@ -17,18 +17,26 @@ DB = cantools.database.load_file(str(DBC))
 Frame = tuple[int, bytes]
 
 
-def protect(can_id: int, frame: bytes, counter: int) -> bytes:
-    """PLAN/DBC E2E: counter in byte 2, CRC over bytes 2..7 + id lo, hi into bytes 0..1 (LE)."""
+def protect(can_id: int, frame: bytes, counter: int, implicit: bytes = b"") -> bytes:
+    """docs/spec.md §5 E2E: counter in byte 2, CRC over bytes 2..7 + id lo, hi + the implicit
+    data (not sent) into bytes 0..1 (LE)."""
     body = bytes([counter & 0xFF]) + bytes(frame[3:8])
-    crc = Crc16CcittFalse.calc(body + bytes([can_id & 0xFF, can_id >> 8]))
+    crc = Crc16CcittFalse.calc(body + bytes([can_id & 0xFF, can_id >> 8]) + implicit)
     return crc.to_bytes(2, "little") + body
 
 
-def encode(name: str, signals: dict[str, Any], counter: int) -> tuple[int, bytes]:
+def time_bytes(time_us: int) -> bytes:
+    """A PlantState's implicit data: the TimeUs of the SimTime before it, 5 bytes LE."""
+    return time_us.to_bytes(5, "little")
+
+
+def encode(
+    name: str, signals: dict[str, Any], counter: int, implicit: bytes = b""
+) -> tuple[int, bytes]:
     msg = DB.get_message_by_name(name)
     plain = [s.name for s in msg.signals if s.multiplexer_ids is None]
     raw = msg.encode({**dict.fromkeys(plain, 0), **signals}, strict=False)
-    return msg.frame_id, protect(msg.frame_id, raw, counter)
+    return msg.frame_id, protect(msg.frame_id, raw, counter, implicit)
 
 
 def decode(frame: Frame) -> dict[str, Any]:
@@ -37,17 +45,25 @@ def decode(frame: Frame) -> dict[str, Any]:
 
 @dataclass
 class Sender:
-    """One sender's counter per message, like the harness."""
+    """One sender's counter per message, like the harness; a PlantState's implicit data is the
+    TimeUs of the last SimTime this sender built (none before the first)."""
 
     counters: dict[str, int]
+    time_us: int | None
 
     def __init__(self) -> None:
         self.counters = {}
+        self.time_us = None
 
     def frame(self, name: str, **signals: Any) -> tuple[int, bytes]:
         c = self.counters.get(name, 0)
         self.counters[name] = (c + 1) % 256
-        return encode(name, signals, c)
+        implicit = b""
+        if name == "SimTime":
+            self.time_us = int(signals["TimeUs"])
+        elif name == "PlantState" and self.time_us is not None:
+            implicit = time_bytes(self.time_us)
+        return encode(name, signals, c, implicit)
 
 
 class CNode:

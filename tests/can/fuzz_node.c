@@ -24,6 +24,17 @@
  *     steps, then the genuine next step. Invariants: no replayed frame is answered at all, the
  *     genuine step gets exactly the answer it gets without the replay, and the ImpulseCount is
  *     unchanged. Prints "ok <steps> <windows> <impulses>".
+ *   unstick_fuzz_node midstep SEED N
+ *     A lock-step run of N steps (512..4096) of the same scripted plant, every frame recorded.
+ *     At every step n, on a copy of the node, between the genuine SimTime and the genuine
+ *     PlantState of step n: every window of 1..3 consecutive recorded PlantStates starting at a
+ *     step m = n - 256k + j (k >= 1, j = 0, 1, 2: counters 1..3 ahead of the receiver's, Seq
+ *     repeating too -- what the counter window alone lets through), and every window of as many
+ *     consecutive recorded frames (SimTime and PlantState interleaved) starting at the same
+ *     PlantState. Exhaustive, so SEED is unused. Invariants: no replayed frame is answered at all
+ *     (the PlantState's CRC covers the TimeUs of the SimTime before it, docs/spec.md §5), the
+ *     genuine step gets exactly its answer without the window, and the ImpulseCount is
+ *     unchanged. Prints "ok <steps> <windows> <stuck samples replayed> <impulses>".
  * Exit 0 on success; 1 with a message on a violated invariant; 2 on a usage error.
  */
 #include <stdint.h>
@@ -43,10 +54,19 @@ static uint32_t rnd(void)
     return (uint32_t)(rng_state >> 11);
 }
 
-static int frame_crc_ok(const unstick_can_frame_t *f)
+static int frame_crc_ok(const unstick_can_frame_t *f, const uint8_t *implicit,
+                        size_t implicit_len)
 {
-    return f->len == 8u &&
-           unstick_e2e_verify((uint16_t)(f->id & 0x7FFu), f->data, f->len) == UNSTICK_E2E_OK;
+    return f->len == 8u && unstick_e2e_verify((uint16_t)(f->id & 0x7FFu), f->data, f->len,
+                                              implicit, implicit_len) == UNSTICK_E2E_OK;
+}
+
+/* The implicit data the node expects on a PlantState now (docs/spec.md §5): the last accepted
+ * SimTime's TimeUs in sim-time mode, else none. Returns its length. */
+static size_t node_implicit(const unstick_ecu_node_t *node, uint8_t buf[5])
+{
+    (void)unstick_e2e_time_implicit(unstick_ecu_node_sim_time_us(node), buf);
+    return unstick_ecu_node_sim_time_mode(node) ? UNSTICK_E2E_TIME_IMPLICIT_LEN : 0u;
 }
 
 static int check_outputs(const unstick_can_frame_t *out, int k)
@@ -56,7 +76,7 @@ static int check_outputs(const unstick_can_frame_t *out, int k)
         return 1;
     }
     for (int j = 0; j < k; ++j) {
-        if (!frame_crc_ok(&out[j])) {
+        if (!frame_crc_ok(&out[j], NULL, 0u)) {
             printf("unprotected output frame id 0x%X\n", (unsigned)out[j].id);
             return 1;
         }
@@ -71,11 +91,19 @@ static int fired(const unstick_can_frame_t *f)
     return cmd.fire == UNSTICK_CAN_IMPULSE_CMD_FIRE_FIRE_CHOICE;
 }
 
-static void put_frame(unstick_can_frame_t *f, uint32_t id, unstick_e2e_tx_t *tx)
+static void put_frame(unstick_can_frame_t *f, uint32_t id, unstick_e2e_tx_t *tx,
+                      const uint8_t *implicit, size_t implicit_len)
 {
     f->id = id;
     f->len = 8u;
-    (void)unstick_e2e_protect_next(tx, (uint16_t)id, f->data);
+    (void)unstick_e2e_protect_next(tx, (uint16_t)id, f->data, implicit, implicit_len);
+}
+
+/* A PlantState's implicit data after a SimTime of TimeUs t. */
+static const uint8_t *time_bytes(uint64_t t, uint8_t buf[5])
+{
+    (void)unstick_e2e_time_implicit(t, buf);
+    return buf;
 }
 
 static int mixed(long n)
@@ -92,6 +120,8 @@ static int mixed(long n)
     (void)unstick_e2e_tx_init(&tx_param);
     unstick_can_frame_t out[UNSTICK_ECU_MAX_OUT];
     uint64_t sim_us = 0u;
+    int sent_time = 0; /* the sender's PlantState implicit data: its last SimTime, once sent */
+    uint8_t tbuf[UNSTICK_E2E_TIME_IMPLICIT_LEN];
     long answers = 0, fires = 0;
     for (long i = 0; i < n; ++i) {
         unstick_can_frame_t in;
@@ -105,14 +135,16 @@ static int mixed(long n)
                 const float x = (float)((int32_t)(rnd() % 4001u) - 2000) / 1000.0f;
                 memcpy(&in.data[3], &x, sizeof x);
             }
-            put_frame(&in, UNSTICK_CAN_PLANT_STATE_FRAME_ID, &tx_state);
+            put_frame(&in, UNSTICK_CAN_PLANT_STATE_FRAME_ID, &tx_state, time_bytes(sim_us, tbuf),
+                      sent_time ? UNSTICK_E2E_TIME_IMPLICIT_LEN : 0u);
         } else if (kind <= 5u) { /* protected SimTime, mostly forward, sometimes back */
             sim_us = (rnd() % 8u == 0u) ? sim_us - (rnd() % 5000u) : sim_us + (rnd() % 5000u);
             struct unstick_can_sim_time_t st;
             (void)unstick_can_sim_time_init(&st);
             st.time_us = sim_us & 0xFFFFFFFFFFull;
             (void)unstick_can_sim_time_pack(in.data, &st, sizeof in.data);
-            put_frame(&in, UNSTICK_CAN_SIM_TIME_FRAME_ID, &tx_time);
+            put_frame(&in, UNSTICK_CAN_SIM_TIME_FRAME_ID, &tx_time, NULL, 0u);
+            sent_time = 1;
         } else if (kind == 6u) { /* protected EcuParam with random id and value */
             if (rnd() % 4u == 0u) {
                 in.data[3] = (uint8_t)(rnd() % 2u ? UNSTICK_CAN_ECU_PARAM_PARAM_ID_APPLY_CHOICE
@@ -120,12 +152,15 @@ static int mixed(long n)
             } else {
                 in.data[3] = (uint8_t)(rnd() % 16u);
             }
-            put_frame(&in, UNSTICK_CAN_ECU_PARAM_FRAME_ID, &tx_param);
+            put_frame(&in, UNSTICK_CAN_ECU_PARAM_FRAME_ID, &tx_param, NULL, 0u);
         } else { /* garbage: any id (block or not, flags too), any length */
             in.id = (kind == 7u) ? (0x100u | (rnd() % 0x40u)) : rnd();
             in.len = (uint8_t)(rnd() % 9u);
         }
-        const int crc_ok = frame_crc_ok(&in);
+        uint8_t expect[UNSTICK_E2E_TIME_IMPLICIT_LEN];
+        const size_t expect_len =
+            in.id == UNSTICK_CAN_PLANT_STATE_FRAME_ID ? node_implicit(&node, expect) : 0u;
+        const int crc_ok = frame_crc_ok(&in, expect, expect_len);
         const int stuck = (in.data[7] & 0x01u) != 0u;
         const int k = unstick_ecu_node_rx(&node, &in, rnd(), out);
         if (check_outputs(out, k) != 0) {
@@ -177,7 +212,7 @@ static int flood(long n)
         memset(&in, 0, sizeof in);
         in.data[3] = (uint8_t)(i < 4 ? UNSTICK_CAN_ECU_PARAM_PARAM_ID_SYNC_CHOICE
                                      : UNSTICK_CAN_ECU_PARAM_PARAM_ID_APPLY_CHOICE);
-        put_frame(&in, UNSTICK_CAN_ECU_PARAM_FRAME_ID, &tx_param);
+        put_frame(&in, UNSTICK_CAN_ECU_PARAM_FRAME_ID, &tx_param, NULL, 0u);
         (void)unstick_ecu_node_rx(&node, &in, 0u, out);
         frames++;
     }
@@ -188,14 +223,16 @@ static int flood(long n)
         (void)unstick_can_sim_time_init(&st);
         st.time_us = 1000u;
         (void)unstick_can_sim_time_pack(in.data, &st, sizeof in.data);
-        put_frame(&in, UNSTICK_CAN_SIM_TIME_FRAME_ID, &tx_time);
+        put_frame(&in, UNSTICK_CAN_SIM_TIME_FRAME_ID, &tx_time, NULL, 0u);
         (void)unstick_ecu_node_rx(&node, &in, 0u, out);
         memset(&in, 0, sizeof in);
         struct unstick_can_plant_state_t ps;
         (void)unstick_can_plant_state_init(&ps);
         ps.position = 0.5f;
         (void)unstick_can_plant_state_pack(in.data, &ps, sizeof in.data);
-        put_frame(&in, UNSTICK_CAN_PLANT_STATE_FRAME_ID, &tx_state);
+        uint8_t tbuf[UNSTICK_E2E_TIME_IMPLICIT_LEN];
+        put_frame(&in, UNSTICK_CAN_PLANT_STATE_FRAME_ID, &tx_state, time_bytes(1000u, tbuf),
+                  UNSTICK_E2E_TIME_IMPLICIT_LEN);
         if (unstick_ecu_node_rx(&node, &in, 0u, out) != 1) {
             printf("the genuine PlantState was not answered\n");
             return 1;
@@ -292,14 +329,16 @@ static void step_frames(const plant_t *pl, unstick_e2e_tx_t *tx_time, unstick_e2
     (void)unstick_can_sim_time_init(&st);
     st.time_us = 1000u * (uint64_t)pl->step;
     (void)unstick_can_sim_time_pack(f[0].data, &st, sizeof f[0].data);
-    put_frame(&f[0], UNSTICK_CAN_SIM_TIME_FRAME_ID, tx_time);
+    put_frame(&f[0], UNSTICK_CAN_SIM_TIME_FRAME_ID, tx_time, NULL, 0u);
     struct unstick_can_plant_state_t ps;
     (void)unstick_can_plant_state_init(&ps);
     ps.position = pl->x;
     ps.stuck = pl->slide_left == 0 ? 1u : 0u;
     ps.seq = (uint8_t)(pl->step % 128u);
     (void)unstick_can_plant_state_pack(f[1].data, &ps, sizeof f[1].data);
-    put_frame(&f[1], UNSTICK_CAN_PLANT_STATE_FRAME_ID, tx_state);
+    uint8_t tbuf[UNSTICK_E2E_TIME_IMPLICIT_LEN];
+    put_frame(&f[1], UNSTICK_CAN_PLANT_STATE_FRAME_ID, tx_state, time_bytes(st.time_us, tbuf),
+              UNSTICK_E2E_TIME_IMPLICIT_LEN);
 }
 
 /* Same frames, except that an EcuStatus may differ in its drop counters (it reports the replay). */
@@ -398,10 +437,106 @@ static int replay(long n_recorded)
     return 0;
 }
 
+/* Deliver `frames` (a window of recorded frames) to a copy of `node` between the genuine SimTime
+ * `f[0]` and the genuine PlantState `f[1]` of a step. 0 when the window is never answered and the
+ * step's answers (and the ImpulseCount) are those of `ref_out` / `ref`; else 1 with a message. */
+static int midstep_window(const unstick_ecu_node_t *node, const unstick_ecu_node_t *ref,
+                          unstick_can_frame_t f[2], unstick_can_frame_t *const *frames, int len,
+                          unstick_can_frame_t ref_out[2][UNSTICK_ECU_MAX_OUT], const int n_ref[2],
+                          long step)
+{
+    static unstick_ecu_node_t copy;
+    copy = *node;
+    unstick_can_frame_t out[UNSTICK_ECU_MAX_OUT], out_copy[2][UNSTICK_ECU_MAX_OUT];
+    int n_copy[2];
+    n_copy[0] = exchange(&copy, &f[0], out_copy[0]);
+    for (int i = 0; i < len; ++i) {
+        if (exchange(&copy, frames[i], out) != 0) {
+            printf("recorded frame (id 0x%X) answered between SimTime and PlantState of step %ld\n",
+                   (unsigned)frames[i]->id, step);
+            return 1;
+        }
+    }
+    n_copy[1] = exchange(&copy, &f[1], out_copy[1]);
+    if (!same_answer(out_copy[0], n_copy[0], ref_out[0], n_ref[0]) ||
+        !same_answer(out_copy[1], n_copy[1], ref_out[1], n_ref[1]) ||
+        unstick_ecu_node_impulse_count(&copy) != unstick_ecu_node_impulse_count(ref)) {
+        printf("a mid-step window changed step %ld\n", step);
+        return 1;
+    }
+    return 0;
+}
+
+static int midstep(long n_steps)
+{
+    static unstick_can_frame_t rec[2 * 4096]; /* SimTime, PlantState of every step */
+    if (n_steps < 512 || n_steps > 4096) {
+        return 2;
+    }
+    unstick_params_t p;
+    (void)unstick_params_default(&p);
+    p.retry_timeout_us = 2000u;
+    static unstick_ecu_node_t node, ref;
+    if (unstick_ecu_node_init(&node, &p) != UNSTICK_OK) {
+        return 1;
+    }
+    unstick_e2e_tx_t tx_time, tx_state;
+    (void)unstick_e2e_tx_init(&tx_time);
+    (void)unstick_e2e_tx_init(&tx_state);
+    plant_t pl = {0.5f, 0, 0u};
+    unstick_can_frame_t out[UNSTICK_ECU_MAX_OUT], ref_out[2][UNSTICK_ECU_MAX_OUT];
+    long windows = 0, stuck_replayed = 0;
+    for (long n = 0; n < n_steps; ++n) {
+        unstick_can_frame_t *f = &rec[2 * n];
+        step_frames(&pl, &tx_time, &tx_state, f);
+        ref = node; /* the step without a replay */
+        int n_ref[2];
+        n_ref[0] = exchange(&ref, &f[0], ref_out[0]);
+        n_ref[1] = exchange(&ref, &f[1], ref_out[1]);
+        /* PlantStates recorded k*256 + j steps earlier carry the counter of step n + j: for
+         * j = 0, 1, 2 it is 1..3 ahead of the receiver's (the window), and Seq repeats too */
+        for (long m0 = n - 256; m0 >= 0; m0 -= 256) {
+            for (long m = m0; m < m0 + 3 && m < n; ++m) {
+                for (int len = 1; len <= 3 && m + len <= n; ++len) {
+                    unstick_can_frame_t *w[3];
+                    for (int i = 0; i < len; ++i) { /* consecutive PlantStates */
+                        w[i] = &rec[2 * (m + i) + 1];
+                        stuck_replayed += (w[i]->data[7] & 0x01u) != 0u;
+                    }
+                    if (midstep_window(&node, &ref, f, w, len, ref_out, n_ref, n) != 0) {
+                        return 1;
+                    }
+                    windows++;
+                    /* the same number of consecutive frames of the recorded stream (SimTime and
+                     * PlantState interleaved) starting at that PlantState */
+                    for (int i = 0; i < len; ++i) {
+                        w[i] = &rec[2 * m + 1 + i];
+                    }
+                    if (2 * m + 1 + len <= 2 * n &&
+                        midstep_window(&node, &ref, f, w, len, ref_out, n_ref, n) != 0) {
+                        return 1;
+                    }
+                    windows += 2 * m + 1 + len <= 2 * n;
+                }
+            }
+        }
+        (void)exchange(&node, &f[0], out);
+        const int n1 = exchange(&node, &f[1], out);
+        if (n1 < 1 || out[0].id != UNSTICK_CAN_IMPULSE_CMD_FRAME_ID) {
+            printf("genuine PlantState of step %ld not answered\n", n);
+            return 1;
+        }
+        plant_next(&pl, fired(&out[0]));
+    }
+    printf("ok %ld %ld %ld %lu\n", n_steps, windows, stuck_replayed,
+           (unsigned long)unstick_ecu_node_impulse_count(&node));
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     if (argc != 4) {
-        fprintf(stderr, "usage: unstick_fuzz_node {mixed|flood|replay} SEED N\n");
+        fprintf(stderr, "usage: unstick_fuzz_node {mixed|flood|replay|midstep} SEED N\n");
         return 2;
     }
     rng_state = strtoull(argv[2], NULL, 10) * 2654435761u + 1u;
@@ -415,6 +550,9 @@ int main(int argc, char **argv)
     if (strcmp(argv[1], "replay") == 0) {
         return replay(n);
     }
-    fprintf(stderr, "usage: unstick_fuzz_node {mixed|flood|replay} SEED N\n");
+    if (strcmp(argv[1], "midstep") == 0) {
+        return midstep(n);
+    }
+    fprintf(stderr, "usage: unstick_fuzz_node {mixed|flood|replay|midstep} SEED N\n");
     return 2;
 }

@@ -30,14 +30,14 @@ def test_crc16_equals_crccheck(ecu_node, data: bytes) -> None:
 def test_protect_equals_autosar_p05(ecu_node, data_id: int, frame: bytes, counter: int) -> None:
     ffi, lib = ecu_node.ffi, ecu_node.lib
     buf = ffi.new("uint8_t[8]", frame)
-    assert lib.unstick_e2e_protect(data_id, buf, counter) == lib.UNSTICK_E2E_OK
+    assert lib.unstick_e2e_protect(data_id, buf, counter, ffi.NULL, 0) == lib.UNSTICK_E2E_OK
     theirs = bytearray(frame)
     theirs[2] = counter
     autosar_e2e.p05.e2e_p05_protect(theirs, data_id, increment_counter=False)
     assert bytes(ffi.buffer(buf)) == bytes(theirs)
     assert lib.unstick_e2e_counter_of(buf) == counter
     crc = Crc16CcittFalse.calc(bytes(theirs[2:]) + bytes([data_id & 0xFF, data_id >> 8]))
-    assert lib.unstick_e2e_frame_crc(data_id, buf) == crc
+    assert lib.unstick_e2e_frame_crc(data_id, buf, ffi.NULL, 0) == crc
 
 
 @settings(max_examples=500)
@@ -45,15 +45,17 @@ def test_protect_equals_autosar_p05(ecu_node, data_id: int, frame: bytes, counte
 def test_verify_equals_autosar_p05_check(ecu_node, data_id: int, frame: bytes, byte: int, bit: int):
     """Random frames (mostly bad CRC), protected frames, and protected frames with one bit
     flipped: the C verdict is autosar-e2e's."""
-    lib = ecu_node.lib
+    ffi, lib = ecu_node.ffi, ecu_node.lib
     good = bytearray(frame)
     autosar_e2e.p05.e2e_p05_protect(good, data_id, increment_counter=False)
     flipped = bytearray(good)
     flipped[byte] ^= 1 << bit
     for candidate in (frame, bytes(good), bytes(flipped)):
-        ok_c = lib.unstick_e2e_verify(data_id, candidate, 8) == lib.UNSTICK_E2E_OK
+        ok_c = lib.unstick_e2e_verify(data_id, candidate, 8, ffi.NULL, 0) == lib.UNSTICK_E2E_OK
         assert ok_c == autosar_e2e.p05.e2e_p05_check(bytearray(candidate), data_id)
-    assert lib.unstick_e2e_verify(data_id, bytes(flipped), 8) == lib.UNSTICK_E2E_ERR_CRC
+    assert (
+        lib.unstick_e2e_verify(data_id, bytes(flipped), 8, ffi.NULL, 0) == lib.UNSTICK_E2E_ERR_CRC
+    )
 
 
 def test_sender_wraps_after_255(ecu_node) -> None:
@@ -63,7 +65,7 @@ def test_sender_wraps_after_255(ecu_node) -> None:
     buf = ffi.new("uint8_t[8]")
     got = []
     for _ in range(258):
-        assert lib.unstick_e2e_protect_next(tx, 0x110, buf) == lib.UNSTICK_E2E_OK
+        assert lib.unstick_e2e_protect_next(tx, 0x110, buf, ffi.NULL, 0) == lib.UNSTICK_E2E_OK
         got.append(lib.unstick_e2e_counter_of(buf))
     assert got == [*range(256), 0, 1]
 
@@ -71,15 +73,16 @@ def test_sender_wraps_after_255(ecu_node) -> None:
 def test_errors_and_lengths(ecu_node) -> None:
     ffi, lib = ecu_node.ffi, ecu_node.lib
     buf = ffi.new("uint8_t[8]")
-    assert lib.unstick_e2e_protect(0x110, ffi.NULL, 0) == lib.UNSTICK_E2E_ERR_NULL
+    assert lib.unstick_e2e_protect(0x110, ffi.NULL, 0, ffi.NULL, 0) == lib.UNSTICK_E2E_ERR_NULL
     rx = ffi.new("unstick_e2e_rx_t *")
     assert lib.unstick_e2e_rx_init(rx) == lib.UNSTICK_E2E_OK
-    assert lib.unstick_e2e_check(ffi.NULL, 0x110, buf, 8) == lib.UNSTICK_E2E_ERR_NULL
-    lib.unstick_e2e_protect(0x110, buf, 0)
+    assert lib.unstick_e2e_check(ffi.NULL, 0x110, buf, 8, ffi.NULL, 0) == lib.UNSTICK_E2E_ERR_NULL
+    lib.unstick_e2e_protect(0x110, buf, 0, ffi.NULL, 0)
     for n in (0, 7):
-        assert lib.unstick_e2e_check(rx, 0x110, buf, n) == lib.UNSTICK_E2E_ERR_LENGTH
-    assert lib.unstick_e2e_check(rx, 0x111, buf, 8) == lib.UNSTICK_E2E_ERR_CRC  # other data id
-    assert lib.unstick_e2e_check(rx, 0x110, buf, 8) == lib.UNSTICK_E2E_OK
+        assert lib.unstick_e2e_check(rx, 0x110, buf, n, ffi.NULL, 0) == lib.UNSTICK_E2E_ERR_LENGTH
+    other_id = lib.unstick_e2e_check(rx, 0x111, buf, 8, ffi.NULL, 0)
+    assert other_id == lib.UNSTICK_E2E_ERR_CRC
+    assert lib.unstick_e2e_check(rx, 0x110, buf, 8, ffi.NULL, 0) == lib.UNSTICK_E2E_OK
 
 
 def test_error_range_is_disjoint_from_the_core(ecu_node) -> None:
@@ -151,7 +154,7 @@ def test_receiver_equals_the_rule(ecu_node, events: list[tuple[int, str]]) -> No
         if fault == "crc":
             buf[5] ^= 0x10
         data = bytes(buf) if fault != "len" else bytes(buf[:7])
-        got = verdicts[lib.unstick_e2e_check(rx, 0x110, data, len(data))]
+        got = verdicts[lib.unstick_e2e_check(rx, 0x110, data, len(data), ffi.NULL, 0)]
         want = fault if fault != "ok" else model.check(counter)
         assert got == want
 

@@ -20,8 +20,10 @@ CAN = ROOT / "c_controller" / "can"
 CDEF = """
 typedef struct { uint8_t last; uint8_t candidate; uint8_t run; uint8_t flags; } unstick_e2e_rx_t;
 int unstick_e2e_rx_init(unstick_e2e_rx_t *rx);
-int unstick_e2e_check(unstick_e2e_rx_t *rx, uint16_t data_id, const uint8_t *frame, size_t len);
-int unstick_e2e_protect(uint16_t data_id, uint8_t frame[8], uint8_t counter);
+int unstick_e2e_check(unstick_e2e_rx_t *rx, uint16_t data_id, const uint8_t *frame, size_t len,
+                      const uint8_t *implicit, size_t implicit_len);
+int unstick_e2e_protect(uint16_t data_id, uint8_t frame[8], uint8_t counter,
+                        const uint8_t *implicit, size_t implicit_len);
 #define UNSTICK_E2E_OK 0
 #define UNSTICK_E2E_ERR_LENGTH ...
 #define UNSTICK_E2E_ERR_CRC ...
@@ -110,7 +112,7 @@ def test_same_verdict_on_random_streams(c_e2e: ModuleType, seed: int) -> None:
     prx = e2e.E2eReceiver(data_id)
     seen = set()
     for i, f in enumerate(stream(rng, data_id, 8_000)):
-        got_c = verdict[lib.unstick_e2e_check(crx, data_id, f, len(f))]
+        got_c = verdict[lib.unstick_e2e_check(crx, data_id, f, len(f), ffi.NULL, 0)]
         got_py = prx.check(f)
         assert got_c is got_py, (seed, i, f.hex())
         seen.add(got_py)
@@ -123,5 +125,5 @@ def test_c_protect_equals_python(c_e2e: ModuleType) -> None:
     for _ in range(2000):
         data_id, counter, data = rng.randrange(0x800), rng.randrange(256), rng.randbytes(8)
         buf = ffi.new("uint8_t[8]", data)
-        assert lib.unstick_e2e_protect(data_id, buf, counter) == 0
+        assert lib.unstick_e2e_protect(data_id, buf, counter, ffi.NULL, 0) == 0
         assert bytes(buf) == e2e.protect(data_id, data, counter)

@@ -32,18 +32,22 @@ class Plant:
         self.stx = e2e.E2eSender(codec.PLANT_STATE_ID)
         self.ptx = e2e.E2eSender(codec.ECU_PARAM_ID)
         self.wall_us = 0
+        self.t_us: int | None = None  # the last SimTime sent: a PlantState's implicit data
+
+    def implicit(self) -> bytes:
+        return b"" if self.t_us is None else e2e.time_implicit(self.t_us)
 
     def rx(self, can_id: int, data: bytes) -> list[Frame]:
         self.wall_us += 997  # a receive clock unrelated to simulated time
         return self.node.rx(can_id, data, self.wall_us)
 
     def time(self, t_us: int) -> list[Frame]:
+        self.t_us = t_us
         return self.rx(codec.SIM_TIME_ID, codec.encode_sim_time(SimTime(t_us), self.ttx))
 
     def state(self, seq: int, x: float, stuck: bool) -> list[Frame]:
-        return self.rx(
-            codec.PLANT_STATE_ID, codec.encode_plant_state(PlantState(x, stuck, seq), self.stx)
-        )
+        data = codec.encode_plant_state(PlantState(x, stuck, seq), self.stx, self.implicit())
+        return self.rx(codec.PLANT_STATE_ID, data)
 
     def step(self, seq: int, t_us: int, x: float, stuck: bool) -> list[Frame]:
         return self.time(t_us) + self.state(seq, x, stuck)
@@ -102,9 +106,9 @@ def test_stale_time_and_missing_fresh_time_are_dropped() -> None:
     node = EcuNode()
     plant = Plant(node)
     assert cmds(plant.step(0, 1000, 1.0, False))
+    assert plant.state(1, -0.5, True) == [] and node.drop_reason == DROP["NoFreshTime"]
     assert plant.time(1000) == [] and node.drop_reason == DROP["StaleTime"]
     assert plant.time(999) == [] and node.drop_reason == DROP["StaleTime"]
-    assert plant.state(1, -0.5, True) == [] and node.drop_reason == DROP["NoFreshTime"]
     assert node.impulse_count == 0
     (cmd,) = cmds(plant.step(2, 2000, -0.5, True))  # a fresh pair is accepted again
     assert cmd.fire and cmd.ack_seq == 2
@@ -133,7 +137,7 @@ def test_faulty_frames_never_fire(fault: str, reason: str) -> None:
     plant = Plant(node)
     plant.step(0, 1000, 1.0, False)
     plant.time(2000)
-    data = codec.encode_plant_state(PlantState(-0.5, True, 1), plant.stx)
+    data = codec.encode_plant_state(PlantState(-0.5, True, 1), plant.stx, plant.implicit())
     can_id = codec.PLANT_STATE_ID
     if fault == "crc":
         data = bytes([data[0] ^ 0x01, *data[1:]])
@@ -141,7 +145,8 @@ def test_faulty_frames_never_fire(fault: str, reason: str) -> None:
         data = data[:7]
     elif fault == "repeat":
         plant.rx(can_id, data)  # genuine: answered without firing? it is stuck: fires
-        plant.time(3000)
+        plant.time(3000)  # the same counter again, protected with the new SimTime's TimeUs
+        data = e2e.protect(can_id, data, e2e.counter_of(data), implicit=plant.implicit())
     elif fault == "unknown_id":
         can_id = 0x13F
     before = node.impulse_count

@@ -90,11 +90,17 @@ def test_replayed_step_pair_is_stale(ecu_node) -> None:
         node.rx(f)
     for k in range(1, 300):
         step(node, tx, 1000 * k, 0.2 + k * 1e-3, False, k)
+    node.rx(tx.frame("SimTime", TimeUs=300_000))
+    last = tx.frame("PlantState", Position=0.5, Stuck=1, Seq=300 % 128)
+    assert decode(node.rx(last)[0])["Fire"] == 1
     count = node.impulse_count()
     assert [node.rx(f) for f in recorded] == [[], []]
     assert node.drops(drop(lib, "STALE_TIME")) == 1
-    assert node.drops(drop(lib, "NO_FRESH_TIME")) == 1
+    # the PlantState's CRC covers the TimeUs of its own step's SimTime (0), not the last (300 ms)
+    assert node.drops(drop(lib, "BAD_CRC")) == 1
     assert node.impulse_count() == count
+    # the last step's PlantState again: its CRC matches, but no fresh SimTime came before it
+    assert node.rx(last) == [] and node.drops(drop(lib, "NO_FRESH_TIME")) == 1
 
 
 def test_status_every_100_ms_of_simulated_time(ecu_node) -> None:

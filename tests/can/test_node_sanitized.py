@@ -68,3 +68,18 @@ def test_replayed_windows_of_a_lock_step_run_never_fire(fuzz_exe: Path) -> None:
     assert ok == "ok" and int(steps) == 1000
     assert int(windows) == 1000 * (2000 + 1999 + 1998)
     assert int(impulses) > 100  # the run fires: replays had impulses worth copying
+
+
+def test_recorded_plant_states_injected_mid_step_never_fire(fuzz_exe: Path) -> None:
+    """2 048 lock-step steps; at every step, between its SimTime and its PlantState, every window
+    of 1..3 recorded PlantStates starting k·256 + j steps earlier (j = 0..2: counter 1..3 ahead,
+    Seq repeating), and as many interleaved recorded frames: never answered, the genuine step's
+    answer and the ImpulseCount unchanged (fuzz_node.c, mode midstep). The count of windows is
+    derived by hand: sum over n of 3·k_n PlantState starts (k_n = n // 256 offsets, j = 0..2),
+    each with 3 lengths, and as many stream windows."""
+    ok, steps, windows, stuck, impulses = _run(fuzz_exe, "midstep", "0", "2048")
+    assert ok == "ok" and int(steps) == 2048
+    offsets = sum(n // 256 for n in range(2048))  # (n, k) pairs with n - 256 k >= 0
+    assert int(windows) == offsets * 3 * 3 * 2
+    assert int(stuck) > int(windows) // 8  # stuck samples were among those replayed
+    assert int(impulses) > 100  # the run fires: replays had impulses worth copying

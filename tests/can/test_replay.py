@@ -3,20 +3,32 @@ python-can virtual bus and the shipping C node (cffi), driven as the ``virtual``
 
 A lock-step run of 1 000 steps (2 000 genuine plant frames: SimTime, PlantState) with a stuck
 episode every 50 steps, each fired on, is recorded. Then the live run goes on with the mass
-moving (nothing to fire on), and after every live step one window of 1-3 consecutive recorded
-frames is injected on the bus -- every one of the 5 997 windows once, each at a later step. No
-ImpulseCmd with Fire = 1 appears on the bus, and ImpulseCount does not change: a replayed SimTime
-is stale (not later than the last), and a replayed PlantState has no fresh SimTime before it.
+moving (nothing to fire on), and recorded frames are injected on the bus:
 
-(Between a live SimTime and its PlantState, a recorded PlantState whose 8-bit counter happens to
-lie in the receiver's window would be taken; docs/spec.md §5 states that limit of the rule.)
+- **between steps**: after every live step one window of 1-3 consecutive recorded frames --
+  every one of the 5 997 windows once, each at a later step. A replayed SimTime is stale (not
+  later than the last); a replayed PlantState fails the CRC (its implicit TimeUs is another
+  step's) or, the last step's own, has no fresh SimTime before it.
+- **mid-step**: between the live SimTime and the live PlantState of a step, recorded PlantStates
+  of steps k·256 + j earlier (j = 0, 1, 2: their 8-bit E2E counter is 1..3 ahead of the ECU's,
+  and their 7-bit Seq repeats too, so the counter window and AckSeq alone would take them),
+  chosen with a fixed seed among the stuck samples. They fail the CRC: it covers the TimeUs of
+  the SimTime before the frame, and the ECU checks it with the live one.
+
+No ImpulseCmd with Fire = 1 appears on the bus, ImpulseCount does not change, and the plant side
+gets exactly one answer per step, to its own Seq -- it has nothing stale to refuse.
 """
 
 from __future__ import annotations
 
+import random
 import uuid
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
 
 import can
+from crccheck.crc import Crc16CcittFalse
 from unstick.can import PlantLink, PythonEcuNode, codec, open_bus
 from unstick.can.link import Outcome
 from unstick.controller import ControllerParams
@@ -24,6 +36,9 @@ from unstick.controller import ControllerParams
 RECORDED_STEPS = 1000
 PERIOD, STUCK_FROM = 50, 40  # in each 50 steps: 40 moving, then 10 stuck at x = -0.5
 H_US = 10_000
+MID_STEP_STEPS = 800  # live steps with a mid-step injection each
+SEED = 20261216
+REASONS = {n: v for v, n in codec.choices("EcuStatus", "DropReason").items()}
 
 
 def sample(n: int) -> tuple[float, bool]:
@@ -32,7 +47,56 @@ def sample(n: int) -> tuple[float, bool]:
     return 2.0 - 0.01 * (n % PERIOD), False
 
 
-def test_replayed_windows_never_fire() -> None:
+def t_us(n: int) -> int:
+    """SimTime of step n."""
+    return H_US * (n + 1)
+
+
+def independent_crc(frame: bytes, time_us: int) -> int:
+    """crccheck's CRC-16/CCITT-FALSE over a PlantState's bytes 2..7, the Data ID (lo, hi) and
+    the TimeUs as 5 bytes little-endian (docs/spec.md §5) -- not the code under test."""
+    body = frame[2:8] + codec.PLANT_STATE_ID.to_bytes(2, "little") + time_us.to_bytes(5, "little")
+    return int(Crc16CcittFalse.calc(body))
+
+
+@dataclass
+class Rig:
+    link: PlantLink
+    host: PythonEcuNode
+    tap: can.BusABC
+    attacker: can.BusABC
+    recorded: list[can.Message]  # SimTime, PlantState of every recorded step
+
+    def step(
+        self, n: int, x: float, stuck: bool, inject: Sequence[can.Message] = ()
+    ) -> codec.ImpulseCommand:
+        """One lock-step exchange; ``inject`` goes on the bus between SimTime and PlantState."""
+        self.link.send_sim_time(t_us(n))
+        self.send(inject)
+        self.link.send_state(n, x, stuck)
+        self.host.pump()
+        res = self.link.receive_command(n, timeout_s=2.0)
+        assert res.outcome is Outcome.OK and res.command is not None, n
+        assert res.command.ack_seq == n % codec.SEQ_MOD
+        return res.command
+
+    def send(self, msgs: Sequence[can.Message]) -> None:
+        for msg in msgs:
+            self.attacker.send(
+                can.Message(arbitration_id=msg.arbitration_id, data=msg.data, is_extended_id=False)
+            )
+
+    def fires_on_bus(self) -> int:
+        fires = 0
+        while (msg := self.tap.recv(timeout=0.0)) is not None:
+            if msg.arbitration_id == codec.IMPULSE_CMD_ID:
+                fires += codec.decode_impulse_cmd(bytes(msg.data)).fire
+        return fires
+
+
+@contextmanager
+def recorded_run() -> Iterator[Rig]:
+    """The recorded lock-step run of the module docstring, then the live bus to go on with."""
     spec = f"virtual:replay-{uuid.uuid4().hex[:8]}"
     with (
         open_bus(spec) as plant_bus,
@@ -43,52 +107,86 @@ def test_replayed_windows_never_fire() -> None:
         link = PlantLink(plant_bus)
         params = ControllerParams(retry_timeout_us=100_000_000)
         with PythonEcuNode(ecu_bus, params, threaded=False) as host:
-            node = host.node
-
-            def step(n: int, x: float, stuck: bool) -> codec.ImpulseCommand:
-                link.send_sim_time(H_US * (n + 1))
-                link.send_state(n, x, stuck)
-                host.pump()
-                res = link.receive_command(n, timeout_s=2.0)
-                assert res.outcome is Outcome.OK and res.command is not None, n
-                return res.command
-
-            fired = [n for n in range(RECORDED_STEPS) if step(n, *sample(n)).fire]
+            rig = Rig(link, host, tap, attacker, [])
+            fired = [n for n in range(RECORDED_STEPS) if rig.step(n, *sample(n)).fire]
             assert fired == list(range(STUCK_FROM, RECORDED_STEPS, PERIOD))  # hand-derived
-            recorded: list[can.Message] = []
             while (msg := tap.recv(timeout=0.0)) is not None:
                 if msg.arbitration_id in (codec.SIM_TIME_ID, codec.PLANT_STATE_ID):
-                    recorded.append(msg)
-            assert len(recorded) == 2 * RECORDED_STEPS
-            count = node.impulse_count
-            assert count == len(fired)
-
-            windows = [(i, k) for k in (1, 2, 3) for i in range(len(recorded) - k + 1)]
-            assert len(windows) == 5997
-            fires_seen = 0
-            for j, (i, k) in enumerate(windows):
-                n = RECORDED_STEPS + j
-                cmd = step(n, 3.0 + 1e-6 * j, False)
-                assert not cmd.fire
-                for msg in recorded[i : i + k]:
-                    attacker.send(
-                        can.Message(
-                            arbitration_id=msg.arbitration_id,
-                            data=msg.data,
-                            is_extended_id=False,
-                        )
-                    )
-                host.pump()
-                while (msg := tap.recv(timeout=0.0)) is not None:
-                    if msg.arbitration_id == codec.IMPULSE_CMD_ID:
-                        fires_seen += codec.decode_impulse_cmd(bytes(msg.data)).fire
-            assert fires_seen == 0
-            assert node.impulse_count == count
+                    rig.recorded.append(msg)
+            assert len(rig.recorded) == 2 * RECORDED_STEPS
+            assert [m.arbitration_id for m in rig.recorded[:2]] == [
+                codec.SIM_TIME_ID,
+                codec.PLANT_STATE_ID,
+            ]
+            assert host.node.impulse_count == len(fired)
+            yield rig
             assert host.error is None
-    # the replayed frames were seen and dropped, each for a freshness reason or by E2E
-    reasons = {n: v for v, n in codec.choices("EcuStatus", "DropReason").items()}
+
+
+def test_replayed_windows_between_steps_never_fire() -> None:
+    with recorded_run() as rig:
+        node = rig.host.node
+        count = node.impulse_count
+        windows = [(i, k) for k in (1, 2, 3) for i in range(len(rig.recorded) - k + 1)]
+        assert len(windows) == 5997
+        fires_seen = 0
+        for j, (i, k) in enumerate(windows):
+            cmd = rig.step(RECORDED_STEPS + j, 3.0 + 1e-6 * j, False)
+            assert not cmd.fire
+            rig.send(rig.recorded[i : i + k])
+            rig.host.pump()
+            fires_seen += rig.fires_on_bus()
+        assert fires_seen == 0
+        assert node.impulse_count == count
+        counters = rig.link.counters
+        assert counters.dropped == counters.refused == counters.missed == 0
+    # the replayed frames were seen and dropped, each for a freshness reason or by E2E (a
+    # recorded PlantState's implicit TimeUs is another step's: BadCrc)
     dropped = sum(
-        node.drops(reasons[r])
-        for r in ("StaleTime", "NoFreshTime", "RepeatedCounter", "CounterOutOfWindow")
+        node.drops(REASONS[r])
+        for r in ("StaleTime", "NoFreshTime", "RepeatedCounter", "CounterOutOfWindow", "BadCrc")
     )
     assert dropped == sum(k for _, k in windows) == node.rx_dropped
+
+
+def test_recorded_plant_states_injected_mid_step_never_fire() -> None:
+    """At each of 800 live steps n, between its SimTime and its PlantState: 1-3 consecutive
+    recorded PlantStates starting at step m = n - 256·k + j (k >= 1, j in 0..2), drawn with a
+    fixed seed, stuck samples first. Their counters are 1..3 ahead of the ECU's reference, so
+    the counter window alone would accept the first; the CRC refuses each, since its implicit
+    TimeUs (step m's) is not the live one -- unless the two times are blind to the CRC (the
+    2^-16 of docs/spec.md §5), which the independent CRC rules out for every case here."""
+    rng = random.Random(SEED)
+    with recorded_run() as rig:
+        node = rig.host.node
+        count = node.impulse_count
+        states = rig.recorded[1::2]
+        injected, stuck_injected = 0, 0
+        for j in range(MID_STEP_STEPS):
+            n = RECORDED_STEPS + j
+            starts = [
+                n - 256 * k + d
+                for k in range(1, n // 256 + 1)
+                for d in (0, 1, 2)
+                if 0 <= n - 256 * k + d < RECORDED_STEPS
+            ]
+            assert starts  # n >= 1000 > 3 * 256: at least k = 1..3
+            stuck = [m for m in starts if sample(m)[1]]
+            m = rng.choice(stuck or starts)
+            window = states[m : m + rng.randint(1, 3)]
+            assert (window[0].data[2] - (n - 1)) % 256 in (1, 2, 3)  # in the counter window
+            for i, msg in enumerate(window):
+                frame = bytes(msg.data)
+                assert int.from_bytes(frame[:2], "little") == independent_crc(frame, t_us(m + i))
+                # the premise of the case: not one of the CRC's blind pairs of times
+                assert independent_crc(frame, t_us(n)) != independent_crc(frame, t_us(m))
+                stuck_injected += codec.decode_plant_state(frame).stuck
+            injected += len(window)
+            cmd = rig.step(n, 3.0 + 1e-6 * j, False, inject=window)
+            assert not cmd.fire
+            assert rig.fires_on_bus() == 0
+        assert stuck_injected > injected // 2  # the dangerous samples were the ones replayed
+        assert node.impulse_count == count
+        counters = rig.link.counters
+        assert counters.dropped == counters.refused == counters.missed == 0
+    assert node.drops(REASONS["BadCrc"]) == injected == node.rx_dropped

@@ -76,10 +76,10 @@ def test_lock_step_answers_with_the_paper_impulse(ecu_factory, bus_factory) -> N
         assert cmd.fire == (seq in fires_at), f"Seq {seq}"
         want = paper_impulse(f32(x)) if seq in fires_at else 0.0
         assert cmd.impulse == pytest.approx(want, rel=2**-22, abs=0.0), f"Seq {seq}"
-        ref.rx(codec.SIM_TIME_ID, codec.encode_sim_time(codec.SimTime(H_US * (seq + 1)), rtime), 0)
-        out = ref.rx(
-            codec.PLANT_STATE_ID, codec.encode_plant_state(PlantState(x, stuck, seq), rstate), 0
-        )
+        t = H_US * (seq + 1)
+        ref.rx(codec.SIM_TIME_ID, codec.encode_sim_time(codec.SimTime(t), rtime), 0)
+        data = codec.encode_plant_state(PlantState(x, stuck, seq), rstate, e2e.time_implicit(t))
+        out = ref.rx(codec.PLANT_STATE_ID, data, 0)
         (mine,) = [codec.decode_impulse_cmd(d) for i, d in out if i == codec.IMPULSE_CMD_ID]
         assert (cmd.fire, cmd.impulse) == (mine.fire, mine.impulse), f"Seq {seq}"
     assert link.counters.missed == link.counters.dropped == 0
@@ -123,40 +123,51 @@ def _send(bus: can.BusABC, can_id: int, data: bytes) -> None:
         ("repeat", "RepeatedCounter"),
         ("length", "BadLength"),
         ("unknown_id", "UnknownId"),
-        ("replay", "NoFreshTime"),
+        ("replay", "BadCrc"),
+        ("replay_last", "NoFreshTime"),
     ],
 )
 def test_fault_frames_no_impulse_and_counted(ecu_factory, bus_factory, fault, reason) -> None:
+    """One faulty PlantState after genuine lock-step exchanges: never answered, counted with its
+    reason. ``replay``: the stuck frame of step 0, genuine once, after later steps -- its CRC
+    covers step 0's TimeUs (docs/spec.md §5); ``replay_last``: the last step's own frame again,
+    no fresh SimTime before it."""
     ecu_factory()
     tx_bus, watch = bus_factory(), bus_factory()
     status_rx = e2e.E2eReceiver(codec.ECU_STATUS_ID)
     tx = e2e.E2eSender(codec.PLANT_STATE_ID)
     ttx = e2e.E2eSender(codec.SIM_TIME_ID)
-    stuck = codec.encode_plant_state(PlantState(-0.5, True, 1), tx)  # fires if ever accepted
-    live = [codec.encode_plant_state(PlantState(1.0, False, n), tx) for n in (2, 3, 4)]
-    if fault == "replay":  # the stuck frame was genuine once, then live steps went on
-        live = [stuck, *live]
-    for n, data in enumerate(live if fault == "replay" else live[:1]):
-        _send(tx_bus, codec.SIM_TIME_ID, codec.encode_sim_time(codec.SimTime(H_US * (n + 1)), ttx))
+    replay = fault in ("replay", "replay_last")
+    samples = [(-0.5, True), (1.0, False), (1.0, False), (1.0, False)]  # stuck fires if accepted
+    sent: list[bytes] = []
+    for n, (x, stuck) in enumerate(samples if replay else samples[1:2]):
+        t = H_US * (n + 1)
+        data = codec.encode_plant_state(PlantState(x, stuck, n + 1), tx, e2e.time_implicit(t))
+        _send(tx_bus, codec.SIM_TIME_ID, codec.encode_sim_time(codec.SimTime(t), ttx))
         _send(tx_bus, codec.PLANT_STATE_ID, data)
+        sent.append(data)
         msg = watch.recv(timeout=TIMEOUT_S)
         while msg is not None and msg.arbitration_id != codec.IMPULSE_CMD_ID:
             msg = watch.recv(timeout=TIMEOUT_S)
         assert msg is not None, f"no answer to live frame {n}"
     bad_id = codec.PLANT_STATE_ID
-    if fault != "replay":  # a fresh SimTime: only E2E stands between the frame and the core
+    if not replay:  # a fresh SimTime: only E2E stands between the frame and the core
         _send(tx_bus, codec.SIM_TIME_ID, codec.encode_sim_time(codec.SimTime(H_US * 9), ttx))
+    now = e2e.time_implicit(H_US * 9)
+    stuck = codec.encode_plant_state(PlantState(-0.5, True, 5), tx, now)  # fires if accepted
     if fault == "crc":
         bad = bytearray(stuck)
         bad[7] ^= 0x5A
-    elif fault == "repeat":
-        bad = bytearray(live[0])  # same counter as the last accepted frame
+    elif fault == "repeat":  # the last accepted frame's counter, protected for this SimTime
+        bad = bytearray(e2e.protect(bad_id, stuck, e2e.counter_of(sent[-1]), implicit=now))
     elif fault == "length":
         bad = bytearray(stuck[:7])
     elif fault == "unknown_id":
         bad_id, bad = 0x115, bytearray(e2e.protect(0x115, stuck, 5))
-    else:  # replay of the stuck frame, with no fresh SimTime before it
-        bad = bytearray(stuck)
+    elif fault == "replay":  # the stuck frame of step 0, no fresh SimTime, another TimeUs
+        bad = bytearray(sent[0])
+    else:  # the last step's frame again: its TimeUs, but no fresh SimTime before it
+        bad = bytearray(sent[-1])
     _send(tx_bus, bad_id, bytes(bad))
     assert _no_impulse_cmd(watch), "a faulty frame was answered"
     st = _wait_status(watch, status_rx, lambda s: s.rx_dropped >= 1)
@@ -165,7 +176,56 @@ def test_fault_frames_no_impulse_and_counted(ecu_factory, bus_factory, fault, re
         st = _wait_status(watch, status_rx, lambda s: s.rx_dropped >= 1)
     assert st is not None, "no EcuStatus reported the drop"
     assert st.rx_dropped == 1 and st.drop_reason.value == DROP[reason]
-    assert st.impulse_count == (1 if fault == "replay" else 0)
+    assert st.impulse_count == (1 if replay else 0)
+
+
+def test_recorded_plant_states_injected_mid_step_never_fire(ecu_factory, bus_factory) -> None:
+    """unstick-ecu on vcan0: a lock-step run of 264 steps whose first 8 samples are stuck (each
+    stuck episode fired on), recorded from the bus. At steps 256..263, between the live SimTime
+    and the live PlantState, the recorded PlantStates of steps n - 256 + j (j = 0, 1, 2: counter
+    1..3 ahead of the ECU's, Seq and AckSeq repeating) are injected: each fails the CRC (its
+    implicit TimeUs is its own step's, docs/spec.md §5), nothing fires, the plant side gets one
+    answer per step, to its own Seq, and refuses nothing."""
+    ecu_factory(NO_RETRY)
+    link, tap, attacker = PlantLink(bus_factory()), bus_factory(), bus_factory()
+    recorded: dict[int, bytes] = {}  # step -> its PlantState as seen on the bus
+
+    def sample(n: int) -> tuple[float, bool]:
+        return (-0.5, True) if n < 8 and n % 2 == 0 else (1.0 + 1e-3 * n, False)
+
+    def drain() -> list[can.Message]:
+        got = []
+        while (msg := tap.recv(timeout=0.0)) is not None:
+            got.append(msg)
+        return got
+
+    fires = 0
+    injected = 0
+    for n in range(264):
+        link.send_sim_time(H_US * (n + 1))
+        if n >= 256:
+            for m in (n - 256, n - 255, n - 254):
+                _send(attacker, codec.PLANT_STATE_ID, recorded[m])
+                injected += 1
+        link.send_state(n, *sample(n))
+        res = link.receive_command(n, timeout_s=TIMEOUT_S)
+        assert res.outcome is Outcome.OK and res.command is not None, f"step {n}"
+        assert res.command.fire == (n < 8 and n % 2 == 0), f"step {n}"
+        time.sleep(0.002 if n >= 256 else 0.0)  # let the tap see the step's frames
+        for msg in drain():
+            if msg.arbitration_id == codec.PLANT_STATE_ID and n < 256:
+                recorded.setdefault(n, bytes(msg.data))
+            if msg.arbitration_id == codec.IMPULSE_CMD_ID and n >= 256:
+                cmd = codec.decode_impulse_cmd(bytes(msg.data))
+                assert cmd.ack_seq == n % codec.SEQ_MOD, "an answer to a replayed frame"
+                fires += cmd.fire
+    assert sorted(recorded)[:8] == list(range(8)) and codec.decode_plant_state(recorded[0]).stuck
+    assert fires == 0
+    assert link.counters.dropped == link.counters.refused == link.counters.missed == 0
+    link.send_sim_time(H_US * 1000)  # over 100 ms of sim time later: the periodic EcuStatus
+    st = _next_status(link, lambda s: s.rx_dropped >= injected)
+    assert st is not None and st.rx_dropped == injected == 24
+    assert st.drop_reason.value == DROP["BadCrc"] and st.impulse_count == 4
 
 
 def test_ecu_killed_and_restarted_mid_run(ecu_factory, bus_factory) -> None:

@@ -68,6 +68,7 @@ _E2E = (
     "UNSTICK_E2E_PAYLOAD_BYTE",
     "UNSTICK_E2E_MAX_DELTA",
     "UNSTICK_E2E_RESYNC_RUN",
+    "UNSTICK_E2E_TIME_IMPLICIT_LEN",
 )
 _NODE = (
     "UNSTICK_CAN_ID_BLOCK",
@@ -154,15 +155,21 @@ int unstick_param_assign(unstick_params_t *params, int id, double value);
 typedef struct { uint8_t counter; } unstick_e2e_tx_t;
 typedef struct { ...; } unstick_e2e_rx_t;
 uint16_t unstick_e2e_crc16(const uint8_t *data, size_t len);
-uint16_t unstick_e2e_frame_crc(uint16_t data_id, const uint8_t frame[8]);
-int unstick_e2e_protect(uint16_t data_id, uint8_t frame[8], uint8_t counter);
+uint16_t unstick_e2e_frame_crc(uint16_t data_id, const uint8_t frame[8], const uint8_t *implicit,
+                               size_t implicit_len);
+int unstick_e2e_protect(uint16_t data_id, uint8_t frame[8], uint8_t counter,
+                        const uint8_t *implicit, size_t implicit_len);
 int unstick_e2e_tx_init(unstick_e2e_tx_t *tx);
-int unstick_e2e_protect_next(unstick_e2e_tx_t *tx, uint16_t data_id, uint8_t frame[8]);
+int unstick_e2e_protect_next(unstick_e2e_tx_t *tx, uint16_t data_id, uint8_t frame[8],
+                             const uint8_t *implicit, size_t implicit_len);
 int unstick_e2e_rx_init(unstick_e2e_rx_t *rx);
-int unstick_e2e_verify(uint16_t data_id, const uint8_t *frame, size_t len);
+int unstick_e2e_verify(uint16_t data_id, const uint8_t *frame, size_t len,
+                       const uint8_t *implicit, size_t implicit_len);
 int unstick_e2e_check_counter(unstick_e2e_rx_t *rx, uint8_t counter);
-int unstick_e2e_check(unstick_e2e_rx_t *rx, uint16_t data_id, const uint8_t *frame, size_t len);
+int unstick_e2e_check(unstick_e2e_rx_t *rx, uint16_t data_id, const uint8_t *frame, size_t len,
+                      const uint8_t *implicit, size_t implicit_len);
 uint8_t unstick_e2e_counter_of(const uint8_t frame[8]);
+int unstick_e2e_time_implicit(uint64_t time_us, uint8_t out[5]);
 
 typedef struct {
     uint32_t id;

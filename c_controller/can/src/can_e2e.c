@@ -25,10 +25,11 @@ uint16_t unstick_e2e_crc16(const uint8_t *data, size_t len)
     return crc;
 }
 
-uint16_t unstick_e2e_frame_crc(uint16_t data_id, const uint8_t frame[UNSTICK_E2E_FRAME_LEN])
+uint16_t unstick_e2e_frame_crc(uint16_t data_id, const uint8_t frame[UNSTICK_E2E_FRAME_LEN],
+                               const uint8_t *implicit, size_t implicit_len)
 {
     uint16_t crc = 0xFFFFu;
-    if (frame == NULL) {
+    if (frame == NULL || (implicit == NULL && implicit_len > 0u)) {
         return 0u;
     }
     for (size_t i = UNSTICK_E2E_COUNTER_BYTE; i < UNSTICK_E2E_FRAME_LEN; ++i) {
@@ -36,16 +37,20 @@ uint16_t unstick_e2e_frame_crc(uint16_t data_id, const uint8_t frame[UNSTICK_E2E
     }
     crc = crc16_update(crc, (uint8_t)(data_id & 0xFFu));
     crc = crc16_update(crc, (uint8_t)(data_id >> 8));
+    for (size_t i = 0; i < implicit_len; ++i) {
+        crc = crc16_update(crc, implicit[i]);
+    }
     return crc;
 }
 
-int unstick_e2e_protect(uint16_t data_id, uint8_t frame[UNSTICK_E2E_FRAME_LEN], uint8_t counter)
+int unstick_e2e_protect(uint16_t data_id, uint8_t frame[UNSTICK_E2E_FRAME_LEN], uint8_t counter,
+                        const uint8_t *implicit, size_t implicit_len)
 {
-    if (frame == NULL) {
+    if (frame == NULL || (implicit == NULL && implicit_len > 0u)) {
         return UNSTICK_E2E_ERR_NULL;
     }
     frame[UNSTICK_E2E_COUNTER_BYTE] = counter;
-    const uint16_t crc = unstick_e2e_frame_crc(data_id, frame);
+    const uint16_t crc = unstick_e2e_frame_crc(data_id, frame, implicit, implicit_len);
     frame[UNSTICK_E2E_CRC_BYTE] = (uint8_t)(crc & 0xFFu);
     frame[UNSTICK_E2E_CRC_BYTE + 1u] = (uint8_t)(crc >> 8);
     return UNSTICK_E2E_OK;
@@ -61,13 +66,16 @@ int unstick_e2e_tx_init(unstick_e2e_tx_t *tx)
 }
 
 int unstick_e2e_protect_next(unstick_e2e_tx_t *tx, uint16_t data_id,
-                             uint8_t frame[UNSTICK_E2E_FRAME_LEN])
+                             uint8_t frame[UNSTICK_E2E_FRAME_LEN], const uint8_t *implicit,
+                             size_t implicit_len)
 {
-    if (tx == NULL || frame == NULL) {
+    if (tx == NULL) {
         return UNSTICK_E2E_ERR_NULL;
     }
-    const int rc = unstick_e2e_protect(data_id, frame, tx->counter);
-    tx->counter = (uint8_t)(tx->counter + 1u); /* 255 wraps to 0 */
+    const int rc = unstick_e2e_protect(data_id, frame, tx->counter, implicit, implicit_len);
+    if (rc == UNSTICK_E2E_OK) {
+        tx->counter = (uint8_t)(tx->counter + 1u); /* 255 wraps to 0 */
+    }
     return rc;
 }
 
@@ -91,9 +99,10 @@ uint8_t unstick_e2e_counter_of(const uint8_t frame[UNSTICK_E2E_FRAME_LEN])
     return frame[UNSTICK_E2E_COUNTER_BYTE];
 }
 
-int unstick_e2e_verify(uint16_t data_id, const uint8_t *frame, size_t len)
+int unstick_e2e_verify(uint16_t data_id, const uint8_t *frame, size_t len,
+                       const uint8_t *implicit, size_t implicit_len)
 {
-    if (frame == NULL) {
+    if (frame == NULL || (implicit == NULL && implicit_len > 0u)) {
         return UNSTICK_E2E_ERR_NULL;
     }
     if (len != UNSTICK_E2E_FRAME_LEN) {
@@ -101,7 +110,7 @@ int unstick_e2e_verify(uint16_t data_id, const uint8_t *frame, size_t len)
     }
     const uint16_t got = (uint16_t)((unsigned int)frame[UNSTICK_E2E_CRC_BYTE] |
                                     ((unsigned int)frame[UNSTICK_E2E_CRC_BYTE + 1u] << 8));
-    if (got != unstick_e2e_frame_crc(data_id, frame)) {
+    if (got != unstick_e2e_frame_crc(data_id, frame, implicit, implicit_len)) {
         return UNSTICK_E2E_ERR_CRC;
     }
     return UNSTICK_E2E_OK;
@@ -141,14 +150,26 @@ int unstick_e2e_check_counter(unstick_e2e_rx_t *rx, uint8_t counter)
     return UNSTICK_E2E_ERR_WINDOW;
 }
 
-int unstick_e2e_check(unstick_e2e_rx_t *rx, uint16_t data_id, const uint8_t *frame, size_t len)
+int unstick_e2e_check(unstick_e2e_rx_t *rx, uint16_t data_id, const uint8_t *frame, size_t len,
+                      const uint8_t *implicit, size_t implicit_len)
 {
     if (rx == NULL) {
         return UNSTICK_E2E_ERR_NULL;
     }
-    const int rc = unstick_e2e_verify(data_id, frame, len);
+    const int rc = unstick_e2e_verify(data_id, frame, len, implicit, implicit_len);
     if (rc != UNSTICK_E2E_OK) {
         return rc;
     }
     return unstick_e2e_check_counter(rx, unstick_e2e_counter_of(frame));
+}
+
+int unstick_e2e_time_implicit(uint64_t time_us, uint8_t out[UNSTICK_E2E_TIME_IMPLICIT_LEN])
+{
+    if (out == NULL) {
+        return UNSTICK_E2E_ERR_NULL;
+    }
+    for (size_t i = 0; i < UNSTICK_E2E_TIME_IMPLICIT_LEN; ++i) {
+        out[i] = (uint8_t)((time_us >> (8u * i)) & 0xFFu);
+    }
+    return UNSTICK_E2E_OK;
 }

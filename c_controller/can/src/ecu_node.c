@@ -98,7 +98,8 @@ int unstick_ecu_node_status(unstick_ecu_node_t *node, unstick_can_frame_t *out)
                                     : node->rx_dropped);
     frame_init(out, UNSTICK_CAN_ECU_STATUS_FRAME_ID);
     (void)unstick_can_ecu_status_pack(out->data, &msg, sizeof out->data);
-    (void)unstick_e2e_protect_next(&node->tx_status, UNSTICK_CAN_ECU_STATUS_FRAME_ID, out->data);
+    (void)unstick_e2e_protect_next(&node->tx_status, UNSTICK_CAN_ECU_STATUS_FRAME_ID, out->data,
+                                   NULL, 0u);
     return UNSTICK_OK;
 }
 
@@ -131,7 +132,7 @@ int unstick_ecu_node_init(unstick_ecu_node_t *node, const unstick_params_t *para
 static int on_sim_time(unstick_ecu_node_t *node, const unstick_can_frame_t *in,
                        unstick_can_frame_t out[UNSTICK_ECU_MAX_OUT])
 {
-    int rc = unstick_e2e_verify(UNSTICK_CAN_SIM_TIME_FRAME_ID, in->data, in->len);
+    int rc = unstick_e2e_verify(UNSTICK_CAN_SIM_TIME_FRAME_ID, in->data, in->len, NULL, 0u);
     if (rc != UNSTICK_E2E_OK) {
         count_drop(node, e2e_reason(rc));
         return 0;
@@ -167,12 +168,18 @@ static int on_sim_time(unstick_ecu_node_t *node, const unstick_can_frame_t *in,
 static int on_plant_state(unstick_ecu_node_t *node, const unstick_can_frame_t *in, uint32_t t_us,
                           unstick_can_frame_t out[UNSTICK_ECU_MAX_OUT])
 {
-    int rc = unstick_e2e_verify(UNSTICK_CAN_PLANT_STATE_FRAME_ID, in->data, in->len);
+    /* Implicit data: in sim-time mode the TimeUs of the last accepted SimTime (the sender's
+     * SimTime just before this frame), so a PlantState recorded at another step fails the CRC;
+     * before the first SimTime (real time) none. */
+    const bool sim = (node->flags & NODE_SIM_TIME) != 0u;
+    uint8_t implicit[UNSTICK_E2E_TIME_IMPLICIT_LEN];
+    (void)unstick_e2e_time_implicit(node->sim_time_us, implicit);
+    int rc = unstick_e2e_verify(UNSTICK_CAN_PLANT_STATE_FRAME_ID, in->data, in->len, implicit,
+                                sim ? UNSTICK_E2E_TIME_IMPLICIT_LEN : 0u);
     if (rc != UNSTICK_E2E_OK) {
         count_drop(node, e2e_reason(rc));
         return 0;
     }
-    const bool sim = (node->flags & NODE_SIM_TIME) != 0u;
     if (sim && (node->flags & NODE_FRESH_TIME) == 0u) {
         count_drop(node, UNSTICK_CAN_ECU_STATUS_DROP_REASON_NO_FRESH_TIME_CHOICE);
         return 0;
@@ -205,7 +212,8 @@ static int on_plant_state(unstick_ecu_node_t *node, const unstick_can_frame_t *i
     }
     frame_init(&out[0], UNSTICK_CAN_IMPULSE_CMD_FRAME_ID);
     (void)unstick_can_impulse_cmd_pack(out[0].data, &cmd, sizeof out[0].data);
-    (void)unstick_e2e_protect_next(&node->tx_cmd, UNSTICK_CAN_IMPULSE_CMD_FRAME_ID, out[0].data);
+    (void)unstick_e2e_protect_next(&node->tx_cmd, UNSTICK_CAN_IMPULSE_CMD_FRAME_ID, out[0].data,
+                                   NULL, 0u);
     if (d.state != node->mode) {
         node->mode = d.state;
         (void)unstick_ecu_node_status(node, &out[1]);
@@ -244,8 +252,8 @@ static bool param_value(const struct unstick_can_ecu_param_t *p, unstick_real_t 
 static int on_param(unstick_ecu_node_t *node, const unstick_can_frame_t *in,
                     unstick_can_frame_t out[UNSTICK_ECU_MAX_OUT])
 {
-    const int rc =
-        unstick_e2e_check(&node->rx_param, UNSTICK_CAN_ECU_PARAM_FRAME_ID, in->data, in->len);
+    const int rc = unstick_e2e_check(&node->rx_param, UNSTICK_CAN_ECU_PARAM_FRAME_ID, in->data,
+                                     in->len, NULL, 0u);
     if (rc != UNSTICK_E2E_OK) {
         count_drop(node, e2e_reason(rc));
         return 0;

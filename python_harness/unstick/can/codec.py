@@ -160,14 +160,18 @@ TIME_US_MAX = _max("SimTime", "TimeUs")
 
 
 def _encode(
-    frame_id: int, signals: dict[str, Any], sender: E2eSender, strict: bool = True
+    frame_id: int,
+    signals: dict[str, Any],
+    sender: E2eSender,
+    strict: bool = True,
+    implicit: bytes = b"",
 ) -> bytes:
     if sender.data_id != frame_id:
         raise ValueError(f"E2E sender for id {sender.data_id:#x} used on {frame_id:#x}")
     raw = database().encode_message(
         frame_id, {**signals, "Counter": 0, "CRC": 0}, scaling=True, strict=strict
     )
-    return sender.protect(raw)
+    return sender.protect(raw, implicit)
 
 
 def _decode(frame_id: int, data: bytes | bytearray) -> dict[str, Any]:
@@ -186,12 +190,15 @@ def decode_sim_time(data: bytes | bytearray) -> SimTime:
     return SimTime(int(_decode(SIM_TIME_ID, data)["TimeUs"]))
 
 
-def encode_plant_state(state: PlantState, sender: E2eSender) -> bytes:
+def encode_plant_state(state: PlantState, sender: E2eSender, implicit: bytes = b"") -> bytes:
+    """``implicit``: the E2E implicit data, ``e2e.time_implicit(TimeUs)`` of the SimTime sent
+    before it in lock-step, empty in real time (docs/spec.md §5)."""
     return _encode(
         PLANT_STATE_ID,
         {"Position": state.position, "Stuck": int(state.stuck), "Seq": state.seq % SEQ_MOD},
         sender,
         strict=False,  # every float travels as float32; the ECU core judges the sample
+        implicit=implicit,
     )
 
 

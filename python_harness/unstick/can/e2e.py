@@ -17,11 +17,19 @@ out-of-window frames form a candidate run; when 4 consecutive out-of-window fram
 in sequence is accepted). Any other frame that passes the CRC ends the run. A replay of 1-3
 recorded frames can never resynchronise the receiver; a restarted sender loses 4 frames.
 
+**Implicit data** (AUTOSAR's data not transmitted): every CRC takes optional ``implicit`` bytes
+that it covers after the Data ID bytes and that are not sent; sender and receiver must agree on
+them, a mismatch is BAD_CRC. ``implicit=b""`` is Profile 5 exactly. The protocol uses it for one
+message (docs/spec.md §5): a PlantState's implicit data is :func:`time_implicit` of the TimeUs of
+the SimTime sent just before it (the ECU: of the last SimTime it accepted; none before the first
+SimTime, i.e. in real time).
+
 What this detects: corruption (random acceptance 2^-16 per frame), masquerading across ids,
 repetition, loss of more than 2 frames in a row, and replays that are out of the counter window.
 What it cannot: a replay of frames whose counters happen to lie 1..3 ahead of the receiver's
-(the counter repeats every 256 frames). In lock-step the SimTime frame makes such a replay stale
-(docs/spec.md §5); in real time nothing in the profile does.
+(the counter repeats every 256 frames). In lock-step the SimTime rules and the PlantState's
+implicit TimeUs make such a replay stale, up to the 2^-16 of the CRC (docs/spec.md §5); in real
+time nothing in the profile does.
 """
 
 from __future__ import annotations
@@ -37,28 +45,38 @@ COUNTER_BYTE = 2
 COUNTER_MOD = 256
 MAX_DELTA = 3
 RESYNC_RUN = 4
+TIME_IMPLICIT_LEN = 5  # a PlantState's implicit data: SimTime.TimeUs, 40 bits little-endian
 
 
-def frame_crc(data_id: int, frame: bytes | bytearray) -> int:
+def frame_crc(data_id: int, frame: bytes | bytearray, implicit: bytes = b"") -> int:
     """The Profile 5 CRC of an 8-byte frame: CRC-16/CCITT-FALSE over bytes 2..7, then the data
-    id low byte and high byte."""
+    id low byte and high byte, then the ``implicit`` bytes (not sent; none by default)."""
     if not 0 <= data_id <= 0xFFFF:
         raise ValueError(f"data id {data_id} out of 0..0xFFFF")
     if len(frame) != FRAME_LEN:
         raise ValueError(f"frame of {len(frame)} bytes, E2E frames have {FRAME_LEN}")
-    return int(Crc16CcittFalse.calc(bytes(frame[CRC_BYTES:]) + data_id.to_bytes(2, "little")))
+    body = bytes(frame[CRC_BYTES:]) + data_id.to_bytes(2, "little") + bytes(implicit)
+    return int(Crc16CcittFalse.calc(body))
 
 
-def protect(data_id: int, frame: bytes | bytearray, counter: int) -> bytes:
-    """``frame`` (8 bytes) with ``counter`` in byte 2 and the CRC in bytes 0-1."""
+def protect(data_id: int, frame: bytes | bytearray, counter: int, implicit: bytes = b"") -> bytes:
+    """``frame`` (8 bytes) with ``counter`` in byte 2 and the CRC (over ``implicit`` too) in
+    bytes 0-1."""
     if not 0 <= counter < COUNTER_MOD:
         raise ValueError(f"counter {counter} out of 0..{COUNTER_MOD - 1}")
     out = bytearray(frame)
     if len(out) != FRAME_LEN:
         raise ValueError(f"frame of {len(out)} bytes, E2E frames have {FRAME_LEN}")
     out[COUNTER_BYTE] = counter
-    out[0:CRC_BYTES] = frame_crc(data_id, out).to_bytes(CRC_BYTES, "little")
+    out[0:CRC_BYTES] = frame_crc(data_id, out, implicit).to_bytes(CRC_BYTES, "little")
     return bytes(out)
+
+
+def time_implicit(time_us: int) -> bytes:
+    """A PlantState's implicit data: SimTime.TimeUs (µs, 0..2^40 - 1) as 5 bytes, little-endian."""
+    if not 0 <= time_us < 1 << (8 * TIME_IMPLICIT_LEN):
+        raise ValueError(f"TimeUs {time_us} out of 0..2^40 - 1")
+    return time_us.to_bytes(TIME_IMPLICIT_LEN, "little")
 
 
 def counter_of(frame: bytes | bytearray) -> int:
@@ -83,8 +101,8 @@ class E2eSender:
     data_id: int
     counter: int = 0
 
-    def protect(self, frame: bytes | bytearray) -> bytes:
-        out = protect(self.data_id, frame, self.counter)
+    def protect(self, frame: bytes | bytearray, implicit: bytes = b"") -> bytes:
+        out = protect(self.data_id, frame, self.counter, implicit)
         self.counter = (self.counter + 1) % COUNTER_MOD
         return out
 
@@ -102,10 +120,12 @@ class E2eReceiver:
     def reset(self) -> None:
         self.last, self.candidate, self.run = None, 0, 0
 
-    def check(self, frame: bytes | bytearray) -> E2eStatus:
+    def check(self, frame: bytes | bytearray, implicit: bytes = b"") -> E2eStatus:
+        """The verdict on ``frame`` against the ``implicit`` data the receiver expects."""
         if len(frame) != FRAME_LEN:
             return E2eStatus.BAD_LENGTH
-        if int.from_bytes(frame[0:CRC_BYTES], "little") != frame_crc(self.data_id, frame):
+        crc = frame_crc(self.data_id, frame, implicit)
+        if int.from_bytes(frame[0:CRC_BYTES], "little") != crc:
             return E2eStatus.BAD_CRC
         c = counter_of(frame)
         if self.last is None:

@@ -3,7 +3,9 @@
 :class:`PlantLink` sends SimTime and PlantState frames and waits for the matching ImpulseCmd.
 It only takes a command that passes E2E, answers the Seq just sent (AckSeq == Seq), and, when
 it fires, is within the actuator's own impulse limit -- independent of the ECU. Each wait ends
-in a :class:`CommandResult` that says what happened.
+in a :class:`CommandResult` that says what happened. A PlantState's E2E CRC covers, as implicit
+data, the TimeUs of the last SimTime this link sent (none before the first: real time), so a
+PlantState recorded at another step fails the ECU's CRC check (docs/spec.md §5).
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ import can
 
 from unstick.can import codec
 from unstick.can.codec import EcuStatus, ImpulseCommand, PlantState, SimTime
-from unstick.can.e2e import E2eReceiver, E2eSender, E2eStatus
+from unstick.can.e2e import E2eReceiver, E2eSender, E2eStatus, time_implicit
 
 
 class Outcome(enum.Enum):
@@ -68,6 +70,7 @@ class PlantLink:
         self.last_status: EcuStatus | None = None
         self._tx_time = E2eSender(codec.SIM_TIME_ID)
         self._tx_state = E2eSender(codec.PLANT_STATE_ID)
+        self._state_implicit = b""  # time_implicit(TimeUs of the last SimTime sent), or none
         self._rx_cmd = E2eReceiver(codec.IMPULSE_CMD_ID)
         self._rx_status = E2eReceiver(codec.ECU_STATUS_ID)
 
@@ -75,13 +78,18 @@ class PlantLink:
         self.bus.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
 
     def send_sim_time(self, time_us: int) -> None:
-        """Send SimTime(TimeUs = time_us): the ECU's clock in lock-step (before PlantState)."""
-        self._send(codec.SIM_TIME_ID, codec.encode_sim_time(SimTime(time_us), self._tx_time))
+        """Send SimTime(TimeUs = time_us): the ECU's clock in lock-step (before PlantState); the
+        following PlantStates carry it as implicit E2E data."""
+        data = codec.encode_sim_time(SimTime(time_us), self._tx_time)
+        self._state_implicit = time_implicit(time_us)
+        self._send(codec.SIM_TIME_ID, data)
 
     def send_state(self, seq: int, position: float, stuck: bool) -> None:
-        """Send PlantState(Seq = seq mod 128); position travels as float32."""
+        """Send PlantState(Seq = seq mod 128); position travels as float32; its CRC covers the
+        TimeUs of the last :meth:`send_sim_time` (nothing before the first)."""
         state = PlantState(float(position), bool(stuck), seq % codec.SEQ_MOD)
-        self._send(codec.PLANT_STATE_ID, codec.encode_plant_state(state, self._tx_state))
+        data = codec.encode_plant_state(state, self._tx_state, implicit=self._state_implicit)
+        self._send(codec.PLANT_STATE_ID, data)
 
     def handle(self, msg: can.Message, want: int) -> CommandResult | None:
         """Process one received frame; the result when it answers Seq ``want``, else None."""

@@ -10,6 +10,16 @@
  *   bytes 3..7  payload (40 bits).
  * A random frame passes the CRC with probability 2^-16.
  *
+ * Implicit data (AUTOSAR's "data not transmitted"): every CRC function takes an optional byte
+ * string `implicit` of `implicit_len` bytes that the CRC covers after the Data ID bytes but that
+ * is not sent -- sender and receiver must agree on it, a mismatch is a CRC error. With
+ * implicit_len == 0 (implicit may then be NULL) the CRC is exactly Profile 5's. The unstick
+ * protocol uses it for one message (docs/spec.md §5): a PlantState carries, as implicit data,
+ * the 40-bit SimTime.TimeUs (UNSTICK_E2E_TIME_IMPLICIT_LEN = 5 bytes, little-endian,
+ * unstick_e2e_time_implicit()) of the SimTime its sender sent just before it; the ECU node
+ * checks it with the TimeUs of the last SimTime it accepted, and with no implicit data before
+ * its first SimTime (real time). Every other message has no implicit data.
+ *
  * Receiver rule (unstick_e2e_check()); the same rule runs in Python (unstick.can.e2e):
  *   bad length or bad CRC                 -> dropped (UNSTICK_E2E_ERR_LENGTH / _CRC), state kept;
  *   counter delta d = (received - last) mod 256:
@@ -25,9 +35,10 @@
  * frames can never re-synchronise the receiver, and a restarted sender loses 4 frames.
  *
  * What it cannot detect: a recorded frame whose counter happens to lie 1..3 ahead of the live
- * sequence (the counter repeats every 256 frames) is accepted; so is a frame forged by anyone who
- * knows the CRC (E2E protects against faults, it is not authentication). The ECU node adds the
- * SimTime freshness rule for lock-step runs (ecu_node.h).
+ * sequence (the counter repeats every 256 frames) is accepted unless implicit data tells the two
+ * apart; so is a frame forged by anyone who knows the CRC (E2E protects against faults, it is not
+ * authentication). The ECU node adds the SimTime freshness rule and the PlantState's implicit
+ * TimeUs for lock-step runs (ecu_node.h).
  *
  * Error codes: UNSTICK_E2E_ERR_* lie in -32..-36, disjoint from the controller core's
  * UNSTICK_ERR_* (-2..-30, unstick/controller.h); -1 is never used. They never leave the CAN layer:
@@ -84,6 +95,9 @@ typedef struct {
     uint8_t flags;     /**< bit 0: have last */
 } unstick_e2e_rx_t;
 
+/** Bytes of the PlantState's implicit data: SimTime.TimeUs, 40 bits, little-endian. */
+#define UNSTICK_E2E_TIME_IMPLICIT_LEN 5u
+
 /**
  * CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF, no reflection, xor-out 0) of `len` bytes
  * ("123456789" gives 0x29B1). data == NULL gives 0. Cost: 8 shift/xor steps per byte.
@@ -91,35 +105,46 @@ typedef struct {
 uint16_t unstick_e2e_crc16(const uint8_t *data, size_t len);
 
 /**
- * The E2E CRC of a frame: over frame[2..7], then data_id & 0xFF, data_id >> 8 (bytes 0..1 are not
- * read). frame must have 8 bytes; NULL gives 0.
+ * The E2E CRC of a frame: over frame[2..7], then data_id & 0xFF, data_id >> 8, then the
+ * implicit_len bytes of `implicit` (bytes 0..1 of the frame are not read). frame must have 8
+ * bytes. implicit_len == 0: no implicit data (implicit may be NULL) -- Profile 5 exactly.
+ * frame == NULL, or implicit == NULL with implicit_len > 0, gives 0.
+ * Cost: 8 + implicit_len bytes of CRC (implicit_len is the caller's, never taken from a frame).
  */
-uint16_t unstick_e2e_frame_crc(uint16_t data_id, const uint8_t frame[UNSTICK_E2E_FRAME_LEN]);
+uint16_t unstick_e2e_frame_crc(uint16_t data_id, const uint8_t frame[UNSTICK_E2E_FRAME_LEN],
+                               const uint8_t *implicit, size_t implicit_len);
 
 /**
- * Write `counter` into byte 2 and the CRC into bytes 0..1 (little-endian); bytes 3..7 kept.
- * Errors: UNSTICK_E2E_ERR_NULL (nothing written).
+ * Write `counter` into byte 2 and the CRC (with the implicit data, see unstick_e2e_frame_crc())
+ * into bytes 0..1 (little-endian); bytes 3..7 kept.
+ * Errors: UNSTICK_E2E_ERR_NULL (frame NULL, or implicit NULL with implicit_len > 0; nothing
+ * written).
  */
-int unstick_e2e_protect(uint16_t data_id, uint8_t frame[UNSTICK_E2E_FRAME_LEN], uint8_t counter);
+int unstick_e2e_protect(uint16_t data_id, uint8_t frame[UNSTICK_E2E_FRAME_LEN], uint8_t counter,
+                        const uint8_t *implicit, size_t implicit_len);
 
 /** Start a sender at counter 0. Errors: UNSTICK_E2E_ERR_NULL. */
 int unstick_e2e_tx_init(unstick_e2e_tx_t *tx);
 
 /**
- * Protect `frame` with the sender's current counter, then advance it (255 wraps to 0).
- * Errors: UNSTICK_E2E_ERR_NULL (sender unchanged).
+ * Protect `frame` with the sender's current counter and the implicit data, then advance the
+ * counter (255 wraps to 0). Errors: UNSTICK_E2E_ERR_NULL (as unstick_e2e_protect(), or tx NULL;
+ * sender and frame unchanged).
  */
 int unstick_e2e_protect_next(unstick_e2e_tx_t *tx, uint16_t data_id,
-                             uint8_t frame[UNSTICK_E2E_FRAME_LEN]);
+                             uint8_t frame[UNSTICK_E2E_FRAME_LEN], const uint8_t *implicit,
+                             size_t implicit_len);
 
 /** Start a receiver with no history (its next CRC-valid frame is accepted). Errors: _NULL. */
 int unstick_e2e_rx_init(unstick_e2e_rx_t *rx);
 
 /**
- * Stateless part of the check: length and CRC of a frame of `len` bytes against data_id.
- * Returns UNSTICK_E2E_OK, UNSTICK_E2E_ERR_NULL, _LENGTH or _CRC.
+ * Stateless part of the check: length and CRC of a frame of `len` bytes against data_id and the
+ * implicit data the receiver expects (implicit_len == 0: none). Returns UNSTICK_E2E_OK,
+ * UNSTICK_E2E_ERR_NULL (frame NULL, or implicit NULL with implicit_len > 0), _LENGTH or _CRC.
  */
-int unstick_e2e_verify(uint16_t data_id, const uint8_t *frame, size_t len);
+int unstick_e2e_verify(uint16_t data_id, const uint8_t *frame, size_t len,
+                       const uint8_t *implicit, size_t implicit_len);
 
 /**
  * Counter part of the check, for a frame that passed unstick_e2e_verify(): applies the window and
@@ -129,10 +154,20 @@ int unstick_e2e_verify(uint16_t data_id, const uint8_t *frame, size_t len);
 int unstick_e2e_check_counter(unstick_e2e_rx_t *rx, uint8_t counter);
 
 /**
- * unstick_e2e_verify() then unstick_e2e_check_counter() with the frame's counter.
- * Returns UNSTICK_E2E_OK (accept) or UNSTICK_E2E_ERR_NULL / _LENGTH / _CRC / _REPEATED / _WINDOW.
+ * unstick_e2e_verify() (with the implicit data) then unstick_e2e_check_counter() with the
+ * frame's counter. Returns UNSTICK_E2E_OK (accept) or UNSTICK_E2E_ERR_NULL / _LENGTH / _CRC /
+ * _REPEATED / _WINDOW (drop; the state is touched only by the counter part).
  */
-int unstick_e2e_check(unstick_e2e_rx_t *rx, uint16_t data_id, const uint8_t *frame, size_t len);
+int unstick_e2e_check(unstick_e2e_rx_t *rx, uint16_t data_id, const uint8_t *frame, size_t len,
+                      const uint8_t *implicit, size_t implicit_len);
+
+/**
+ * The implicit data of a PlantState: the low 40 bits of `time_us` (SimTime.TimeUs, us,
+ * 0..2^40 - 1; higher bits are not representable on the bus and are ignored) as
+ * UNSTICK_E2E_TIME_IMPLICIT_LEN bytes, little-endian, into out[0..4].
+ * Returns UNSTICK_E2E_OK, or UNSTICK_E2E_ERR_NULL (out NULL).
+ */
+int unstick_e2e_time_implicit(uint64_t time_us, uint8_t out[UNSTICK_E2E_TIME_IMPLICIT_LEN]);
 
 /** The counter carried by a frame (byte 2); NULL gives 0. */
 uint8_t unstick_e2e_counter_of(const uint8_t frame[UNSTICK_E2E_FRAME_LEN]);

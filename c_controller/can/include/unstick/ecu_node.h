@@ -20,11 +20,17 @@
  *    TimeUs is not greater than the last accepted one is dropped (StaleTime) before its counter
  *    is looked at, so stale frames never disturb the E2E sequence. When the status period of
  *    simulated time has passed (or on the first SimTime), the answer is an EcuStatus.
- *  - PlantState (0x110): in sim-time mode it is accepted only if a SimTime was accepted since the
- *    last accepted PlantState (else NoFreshTime, again before the counter check). The core gets
- *    (t_us = the sim clock, or the frame's receive time stamp without SimTime, Position, Stuck);
- *    the answer is exactly one ImpulseCmd (AckSeq = Seq, Fire, Impulse), plus an EcuStatus when the
- *    controller's mode changed.
+ *  - PlantState (0x110): its E2E CRC covers implicit data (can_e2e.h): in sim-time mode the
+ *    TimeUs of the last accepted SimTime (UNSTICK_E2E_TIME_IMPLICIT_LEN = 5 bytes, little-endian;
+ *    the sender uses the TimeUs of the SimTime it sent just before), in real time (no SimTime
+ *    accepted since init or Apply) none. A PlantState recorded at another step therefore fails
+ *    the CRC (BadCrc) unless the two 5-byte TimeUs strings differ by a pattern the CRC cannot
+ *    see (their XOR a multiple of the CRC polynomial over GF(2): about 1 pair of times in 2^16).
+ *    Then, in sim-time mode, it is accepted only if a SimTime was
+ *    accepted since the last accepted PlantState (else NoFreshTime, again before the counter
+ *    check). The core gets (t_us = the sim clock, or the frame's receive time stamp without
+ *    SimTime, Position, Stuck); the answer is exactly one ImpulseCmd (AckSeq = Seq, Fire,
+ *    Impulse), plus an EcuStatus when the controller's mode changed.
  *  - EcuParam (0x130): ParamId 0..14 stages one field (unstick_params_set()); 254 (Sync) does
  *    nothing; 255 (Apply) validates the staged set: valid -> it becomes the running set, the
  *    controller is re-initialised (IDLE), the PlantState and SimTime E2E receivers start afresh
@@ -38,10 +44,11 @@
  *    impulse.
  *  - Without SimTime, EcuStatus every UNSTICK_ECU_STATUS_PERIOD_US by unstick_ecu_node_poll().
  *
- * What the freshness rule cannot catch (documented in docs/spec.md §5): a PlantState recorded
- * a multiple of 256 steps earlier and injected between a genuine SimTime and its PlantState has a
- * counter inside the window and a fresh SimTime before it; without SimTime (real time) any
- * recorded frame whose counter falls in the window is accepted.
+ * What the rules cannot catch (documented in docs/spec.md §5): in sim-time mode, a recorded
+ * PlantState injected between a genuine SimTime and its PlantState passes only if its counter is
+ * in the window and the CRC collides under the new TimeUs (probability about 2^-16 per recorded
+ * step); without SimTime (real time) there is no implicit data, and any recorded frame whose
+ * counter falls in the window (1..3 ahead: the counter repeats every 256 frames) is accepted.
  *
  * Errors: functions return UNSTICK_OK / a count, or a negative UNSTICK_ERR_* code of the core
  * (unstick/controller.h); E2E codes never leave the node. No heap, no globals.
