@@ -283,6 +283,7 @@ class Controller:
         self._cparams = _c_params(self._mod, self._params)
         self._cstate = ffi.new("unstick_state_t *")
         self._cdec = ffi.new("unstick_decision_t *")
+        self._c_step = self._mod.lib.unstick_step
         rc = self._mod.lib.unstick_init(self._cstate, self._cparams)
         if rc != 0:
             raise ControllerError(rc)
@@ -311,6 +312,15 @@ class Controller:
             state=ControllerState(d.state),
             error=int(d.error),
         )
+
+    def fire(self, t_us: int, x: float, stuck: bool) -> float:
+        """:meth:`step` without the :class:`Decision`: the impulse (N·s) fired for this sample,
+        0.0 when none (the hot path of ``sil``: one C call, no object). ``t_us`` an ``int``,
+        ``x`` a ``float``, ``stuck`` a ``bool``; the Decision's state and error stay readable
+        through :attr:`state`."""
+        d = self._cdec
+        self._c_step(self._cstate, self._cparams, t_us % _UINT32, x, stuck, d)
+        return d.impulse if d.fire else 0.0
 
     def reset(self) -> None:
         """Back to IDLE with no history (leaves FAULT)."""

@@ -21,12 +21,23 @@ there::
 
 The extracted FMU and its parsed model description are cached per process, keyed by the
 archive's SHA-256, so a second ``Plant`` of the same FMU costs no unzip and no XML parse.
+
+The hot path (issue 10 §1) calls the FMU's functions through ctypes directly, with the value
+references and value buffers allocated once per instance: :meth:`Plant.sample` reads all outputs
+with one get per type, :meth:`Plant.step_sample` is a doStep followed by that read. Only a
+failed status takes the slow path (:class:`PlantError` with the log lines of that call)::
+
+    with Plant(parameters={"x_start": 2.5}) as plant:
+        h = 1e-3
+        for n in range(1000):
+            x, v, stuck, mode, stick_events = plant.step_sample(n * h, h)
 """
 
 from __future__ import annotations
 
 import atexit
 import contextlib
+import ctypes
 import hashlib
 import shutil
 import struct
@@ -53,7 +64,7 @@ from fmpy.model_description import ModelDescription
 from unstick.errors import UnstickError
 from unstick.fmu import fmu_path as installed_fmu_path
 
-__all__ = ["LogLine", "Plant", "PlantError", "PlantOutputs", "StepResult"]
+__all__ = ["LogLine", "Plant", "PlantError", "PlantOutputs", "Sample", "StepResult"]
 
 _STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
 
@@ -102,6 +113,10 @@ _STATE_MAGIC, _STATE_MAGIC_EVENT = b"UNSTKPL1", b"UNSTKPE1"
 _REAL_OUTPUTS = ("x", "v", "friction", "energy")
 _INT_OUTPUTS = ("mode", "impulses_applied", "stick_events")
 
+#: What :meth:`Plant.sample` returns: (x, v, stuck, mode, stick_events), a plain tuple (no
+#: object per step).
+Sample = tuple[float, float, bool, int, int]
+
 # -- per-process cache of extracted FMUs (issue 10 §5) --------------------------------------------
 
 _EXTRACTED: dict[str, tuple[ModelDescription, str]] = {}
@@ -140,6 +155,55 @@ def _decode(status: int, category: bytes | None, message: bytes | None) -> LogLi
     )
 
 
+#: Status above which an FMI call failed (fmiXWarning; fmpy's own check).
+_WARNING = 1
+#: The hot path's FMI functions by role, per FMI major version.
+_HOT_KEYS = ("doStep", "getReal", "getInteger", "getBoolean", "setReal", "setInteger")
+_HOT_NAMES: dict[int, dict[str, str]] = {
+    2: {
+        "doStep": "fmi2DoStep",
+        "getReal": "fmi2GetReal",
+        "getInteger": "fmi2GetInteger",
+        "getBoolean": "fmi2GetBoolean",
+        "setReal": "fmi2SetReal",
+        "setInteger": "fmi2SetInteger",
+    },
+    3: {
+        "doStep": "fmi3DoStep",
+        "getReal": "fmi3GetFloat64",
+        "getInteger": "fmi3GetInt32",
+        "getBoolean": "fmi3GetBoolean",
+        "setReal": "fmi3SetFloat64",
+        "setInteger": "fmi3SetInt32",
+    },
+}
+
+
+def _typed(fn: Any, key: str, v3: bool) -> Any:
+    """``fn`` (a ctypes function of the FMU) with the argument and result types of its role."""
+    ptr, size = ctypes.POINTER, ctypes.c_size_t
+    vrs = ptr(ctypes.c_uint)
+    if key == "doStep":
+        if v3:
+            flag = ptr(ctypes.c_bool)
+            args: list[Any] = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_bool]
+            args += [flag, flag, flag, ptr(ctypes.c_double)]
+        else:
+            args = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int]
+    else:
+        value = {
+            "getReal": ctypes.c_double,
+            "setReal": ctypes.c_double,
+            "getInteger": ctypes.c_int32 if v3 else ctypes.c_int,
+            "setInteger": ctypes.c_int32 if v3 else ctypes.c_int,
+            "getBoolean": ctypes.c_bool if v3 else ctypes.c_int,
+        }[key]
+        args = [ctypes.c_void_p, vrs, size, ptr(value)] + ([size] if v3 else [])
+    fn.argtypes = args
+    fn.restype = ctypes.c_int
+    return fn
+
+
 class Plant:
     """One instance of a FrictionOscillator FMU, initialized and ready to step.
 
@@ -172,6 +236,7 @@ class Plant:
         self._log_events = log_events
         self._pending: list[LogLine] = []
         self._fmu: Any = None
+        self._c: int | None = None  # the FMU instance (fmiXComponent) while open
         self._initialized = False  # fmiXTerminate is allowed only after initialization
         self._event_mode = False  # FMI 3.0: in Event Mode (left at the next doStep)
         self._md, self._unzipdir = _extracted(self._path)
@@ -209,6 +274,7 @@ class Plant:
                 raise
             except Exception as exc:  # fmpy raises a bare Exception when instantiation fails
                 raise PlantError(f"instantiate failed ({exc})", list(self._pending)) from None
+            self._c = self._fmu.component
             self._initialize(parameters or {})
         except BaseException:
             self.close()
@@ -222,9 +288,12 @@ class Plant:
             self._user_logger(*line)
 
     def _bind(self) -> None:
-        """The version's get/set calls under one set of names."""
+        """The version's get/set calls under one set of names, and the hot path's ctypes
+        functions and buffers (issue 10 §1): the value references and values of the outputs,
+        the impulse and the doStep flags, allocated once per instance."""
         f = self._fmu
-        if self.fmi_version >= 3:
+        v3 = self.fmi_version >= 3
+        if v3:
             self._get_real, self._set_real = f.getFloat64, f.setFloat64
             self._get_int, self._set_int = f.getInt32, f.setInt32
             self._get_bool = f.getBoolean
@@ -232,6 +301,48 @@ class Plant:
             self._get_real, self._set_real = f.getReal, f.setReal
             self._get_int, self._set_int = f.getInteger, f.setInteger
             self._get_bool = f.getBoolean
+        names = _HOT_NAMES[3 if v3 else 2]
+        # fresh function objects (dll[name], not fmpy's shared dll.name) with their own types
+        self._hot = {key: _typed(f.dll[cname], key, v3) for key, cname in names.items()}
+        vr_t = ctypes.c_uint
+        int_t = ctypes.c_int32 if v3 else ctypes.c_int
+        bool_t = ctypes.c_bool if v3 else ctypes.c_int
+        ref = self._ref
+        self._real_vr = (vr_t * len(_REAL_OUTPUTS))(*(ref(n) for n in _REAL_OUTPUTS))
+        self._real_val = (ctypes.c_double * len(_REAL_OUTPUTS))()
+        self._int_vr = (vr_t * len(_INT_OUTPUTS))(*(ref(n) for n in _INT_OUTPUTS))
+        self._int_val = (int_t * len(_INT_OUTPUTS))()
+        self._bool_vr = (vr_t * 1)(ref("stuck"))
+        self._bool_val = (bool_t * 1)()
+        self._impulse_vr = (vr_t * 1)(ref("impulse"))
+        self._impulse_val = (ctypes.c_double * 1)()
+        self._seq_vr = (vr_t * 1)(ref("impulse_seq"))
+        self._seq_val = (int_t * 1)()
+        # fmi3DoStep's out flags: eventHandlingNeeded, terminateSimulation, earlyReturn
+        self._step_flags = [(ctypes.c_bool * 1)() for _ in range(3)]
+        self._step_last = (ctypes.c_double * 1)()
+        (
+            self._c_do_step,
+            self._c_get_real,
+            self._c_get_int,
+            self._c_get_bool,
+            self._c_set_real,
+            self._c_set_int,
+        ) = (self._hot[k] for k in _HOT_KEYS)
+
+    def _failed(self, what: str, key: str, status: int) -> PlantError:
+        """The slow path of a hot call that returned ``status`` > fmiXWarning: the same error
+        as :meth:`_call` gives (fmpy's message, the log lines of that call)."""
+        fname = _HOT_NAMES[3 if self.fmi_version >= 3 else 2][key]
+        exc = FMICallException(function=fname, status=status)
+        return PlantError(f"{what} failed ({exc})", list(self._pending))
+
+    def _instance(self, what: str) -> int:
+        """The open FMU instance, or PlantError once the plant is closed."""
+        c = self._c
+        if c is None:
+            raise PlantError(f"{what}: the plant is closed", [])
+        return c
 
     def _instantiate(self, f: Any) -> None:
         if self.fmi_version >= 3:
@@ -279,7 +390,7 @@ class Plant:
     def _call(self, what: str, fn: Callable[[Any], Any]) -> Any:
         if self._fmu is None:
             raise PlantError(f"{what}: the plant is closed", [])
-        self._pending = []
+        self._pending.clear()
         try:
             return fn(self._fmu)
         except FMICallException as exc:
@@ -339,32 +450,106 @@ class Plant:
         Returns the time reached: ``t + h``, or with ``early_return`` the time of the first
         friction mode switch inside the step (``early=True``; the plant is then in Event Mode
         at that instant until the next step)."""
+        if self._step(t, h):
+            return StepResult(self.time, True)
+        return StepResult(self.time, False)
+
+    def _step(self, t: float, h: float) -> bool:
+        """fmiXDoStep through the hot path; True when it returned early (FMI 3.0)."""
+        c = self._instance("doStep")
+        t, h = float(t), float(h)
+        pending = self._pending
         if self.fmi_version < 3:
-            self._call("doStep", lambda f: f.doStep(float(t), float(h)))
-            self.time = float(t) + float(h)
-            return StepResult(self.time, False)
+            if pending:
+                pending.clear()
+            status = self._c_do_step(c, t, h, 1)
+            if status > _WARNING:
+                raise self._failed("doStep", "doStep", status)
+            self.time = t + h
+            return False
         if self._event_mode:
             self._leave_event_mode()
-        _event, terminate, early, last = self._call(
-            "doStep", lambda f: f.doStep(float(t), float(h))
-        )
-        if terminate:
+        if pending:
+            pending.clear()
+        event, terminate, early = self._step_flags
+        status = self._c_do_step(c, t, h, True, event, terminate, early, self._step_last)
+        if status > _WARNING:
+            raise self._failed("doStep", "doStep", status)
+        if terminate[0]:
             raise PlantError(f"doStep at t={t!r}: the FMU asked to terminate", [])
-        if early:
-            self.time = float(last)
+        if early[0]:
+            self.time = self._step_last[0]
             if self.early_return:
                 self._call("enterEventMode", lambda f: f.enterEventMode())
                 self._event_mode = True
-            return StepResult(self.time, True)
-        self.time = float(t) + float(h)
-        return StepResult(self.time, False)
+            return True
+        self.time = t + h
+        return False
+
+    def sample(self) -> Sample:
+        """(x, v, stuck, mode, stick_events) at the current communication point: all outputs
+        read with one get per type into the instance's buffers (:meth:`outputs` has the
+        rest)."""
+        c = self._instance("get outputs")
+        pending = self._pending
+        v3 = self.fmi_version >= 3
+        if pending:
+            pending.clear()
+        real = self._real_val
+        status = (
+            self._c_get_real(c, self._real_vr, 4, real, 4)
+            if v3
+            else self._c_get_real(c, self._real_vr, 4, real)
+        )
+        if status > _WARNING:
+            raise self._failed("getReal", "getReal", status)
+        if pending:
+            pending.clear()
+        ints = self._int_val
+        status = (
+            self._c_get_int(c, self._int_vr, 3, ints, 3)
+            if v3
+            else self._c_get_int(c, self._int_vr, 3, ints)
+        )
+        if status > _WARNING:
+            raise self._failed("getInteger", "getInteger", status)
+        if pending:
+            pending.clear()
+        stuck = self._bool_val
+        status = (
+            self._c_get_bool(c, self._bool_vr, 1, stuck, 1)
+            if v3
+            else self._c_get_bool(c, self._bool_vr, 1, stuck)
+        )
+        if status > _WARNING:
+            raise self._failed("getBoolean", "getBoolean", status)
+        return real[0], real[1], stuck[0] != 0, ints[0], ints[2]
+
+    def step_sample(self, t: float, h: float) -> Sample:
+        """:meth:`do_step` from ``t`` by ``h``, then :meth:`sample`: the master's step."""
+        self._step(t, h)
+        return self.sample()
 
     def apply_impulse(self, p: float) -> None:
         """Deliver momentum ``p`` (N·s) at the start of the next doStep (increments impulse_seq)."""
+        c = self._instance("set impulse")
+        v3 = self.fmi_version >= 3
         self._seq += 1
-        seq = self._seq
-        self._call("set impulse", lambda f: self._set_real([self._ref("impulse")], [float(p)]))
-        self._call("set impulse_seq", lambda f: self._set_int([self._ref("impulse_seq")], [seq]))
+        pending = self._pending
+        if pending:
+            pending.clear()
+        self._impulse_val[0] = p
+        vr, val = self._impulse_vr, self._impulse_val
+        status = self._c_set_real(c, vr, 1, val, 1) if v3 else self._c_set_real(c, vr, 1, val)
+        if status > _WARNING:
+            raise self._failed("set impulse", "setReal", status)
+        if pending:
+            pending.clear()
+        self._seq_val[0] = self._seq
+        vr, val = self._seq_vr, self._seq_val
+        status = self._c_set_int(c, vr, 1, val, 1) if v3 else self._c_set_int(c, vr, 1, val)
+        if status > _WARNING:
+            raise self._failed("set impulse_seq", "setInteger", status)
 
     def set_inputs(self, u: float | None = None, w: float | None = None) -> None:
         """Set the continuous force ``u`` and/or the disturbance ``w`` (N) from now on."""
@@ -391,25 +576,19 @@ class Plant:
                 )
 
     def outputs(self) -> PlantOutputs:
-        """All outputs at the current communication point."""
-        reals = self._call(
-            "getReal", lambda f: self._get_real([self._ref(n) for n in _REAL_OUTPUTS])
-        )
-        ints = self._call(
-            "getInteger", lambda f: self._get_int([self._ref(n) for n in _INT_OUTPUTS])
-        )
-        stuck = self._call("getBoolean", lambda f: self._get_bool([self._ref("stuck")]))
-        r = dict(zip(_REAL_OUTPUTS, reals, strict=True))
-        i = dict(zip(_INT_OUTPUTS, ints, strict=True))
+        """All outputs at the current communication point (one get per type, as
+        :meth:`sample`)."""
+        x, v, stuck, mode, stick_events = self.sample()
+        real, ints = self._real_val, self._int_val
         return PlantOutputs(
-            x=float(r["x"]),
-            v=float(r["v"]),
-            stuck=bool(stuck[0]),
-            mode=int(i["mode"]),
-            friction=float(r["friction"]),
-            energy=float(r["energy"]),
-            impulses_applied=int(i["impulses_applied"]),
-            stick_events=int(i["stick_events"]),
+            x=x,
+            v=v,
+            stuck=stuck,
+            mode=mode,
+            friction=real[2],
+            energy=real[3],
+            impulses_applied=ints[1],
+            stick_events=stick_events,
         )
 
     def get_real(self, name: str) -> float:
@@ -465,7 +644,7 @@ class Plant:
     def close(self) -> None:
         """Free the instance; the extracted FMU and the loaded library stay cached for the next
         Plant of the same FMU."""
-        fmu, self._fmu = self._fmu, None
+        fmu, self._fmu, self._c = self._fmu, None, None
         if fmu is None:
             return
         if self._initialized:

@@ -41,6 +41,13 @@ class Answer:
     latency_s: float | None = None  # wall time from sending the sample to the answer
 
 
+#: The answer "no impulse", nothing missed, refused or timed: one shared instance a backend may
+#: return instead of building one per sample (the master records nothing for it).
+NO_IMPULSE = Answer()
+#: A refused impulse without a latency (shared like :data:`NO_IMPULSE`).
+REFUSED = Answer(refused=True)
+
+
 class Backend(Protocol):
     """What the co-simulation master needs from a controller backend."""
 
@@ -115,7 +122,7 @@ def make_backend(
     if tr.kind == "sil":
         from unstick.backends.sil import SilBackend
 
-        return SilBackend(params, max_impulse)
+        return SilBackend(params, max_impulse, realtime=realtime)
     if tr.kind == "pil":  # the firmware on QEMU (unstick.backends.pil)
         from unstick.backends.pil import make_pil_backend
 

@@ -4,27 +4,45 @@ from __future__ import annotations
 
 import time
 
-from unstick.backends import Answer
+from unstick.backends import NO_IMPULSE, REFUSED, Answer
 from unstick.controller import Controller, ControllerParams
 
 
 class SilBackend:
-    """The C controller called in-process with the simulation time t = n·h in microseconds."""
+    """The C controller called in-process with the simulation time t = n·h in microseconds.
 
-    def __init__(self, params: ControllerParams, max_impulse: float) -> None:
+    In lock-step an answer carries no latency (a C call in the same thread: nothing to
+    measure) and the answers without an impulse are shared constants; in real time
+    (``realtime=True``) the wall time of the C call is the latency of every answer."""
+
+    def __init__(
+        self, params: ControllerParams, max_impulse: float, *, realtime: bool = False
+    ) -> None:
         self.transport = "sil"
         self._controller = Controller(params)
+        self._fire = self._controller.fire
         self._max_impulse = max_impulse
+        self._realtime = realtime
 
     def exchange(self, seq: int, t: float, x: float, stuck: bool, timeout_s: float) -> Answer:
+        if self._realtime:
+            return self._timed(t, x, stuck)
+        p = self._fire(round(t * 1e6), x, stuck)
+        if p == 0.0:
+            return NO_IMPULSE
+        if not abs(p) <= self._max_impulse:
+            return REFUSED
+        return Answer(impulse=p)
+
+    def _timed(self, t: float, x: float, stuck: bool) -> Answer:
         t0 = time.perf_counter()
-        decision = self._controller.step(round(t * 1e6), x, stuck)
+        p = self._fire(round(t * 1e6), x, stuck)
         latency = time.perf_counter() - t0
-        if not decision.fire or decision.impulse == 0.0:
+        if p == 0.0:
             return Answer(latency_s=latency)
-        if not abs(decision.impulse) <= self._max_impulse:
+        if not abs(p) <= self._max_impulse:
             return Answer(refused=True, latency_s=latency)
-        return Answer(impulse=decision.impulse, latency_s=latency)
+        return Answer(impulse=p, latency_s=latency)
 
     def counters(self) -> None:
         """No link: nothing to count."""
