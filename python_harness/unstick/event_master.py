@@ -16,40 +16,15 @@ a few dozen doSteps (docs/performance.md).
 
 from __future__ import annotations
 
-import time
-
-import numpy as np
-
 from unstick.backends import Backend
 from unstick.errors import UserError
-from unstick.master import LOCKSTEP_TIMEOUT_S, Progress, SilenceWatch, plant_error_message
-from unstick.plant import Plant, PlantError, PlantOutputs
+from unstick.master import LOCKSTEP_TIMEOUT_S, Pacer, Progress, SilenceWatch, plant_error_message
+from unstick.plant import Plant, PlantError
+from unstick.recorder import Recorder, RowSink
 from unstick.result import RunResult
 from unstick.scenario import Scenario
 
 __all__ = ["cosimulate_events"]
-
-
-class _Rows:
-    """Rows of a run with events: grid points and event times, in time order."""
-
-    def __init__(self) -> None:
-        self.time: list[float] = []
-        self.x: list[float] = []
-        self.v: list[float] = []
-        self.stuck: list[bool] = []
-        self.mode: list[int] = []
-        self.impulse: list[float] = []
-        self.event: list[bool] = []
-
-    def add(self, t: float, o: PlantOutputs, impulse: float, event: bool) -> None:
-        self.time.append(t)
-        self.x.append(o.x)
-        self.v.append(o.v)
-        self.stuck.append(o.stuck)
-        self.mode.append(o.mode)
-        self.impulse.append(impulse)
-        self.event.append(event)
 
 
 def cosimulate_events(
@@ -58,13 +33,14 @@ def cosimulate_events(
     *,
     progress: Progress | None = None,
     timeout_s: float = LOCKSTEP_TIMEOUT_S,
+    sink: RowSink | None = None,
 ) -> RunResult:
-    """Lock-step co-simulation of ``scenario`` with FMI 3.0 early return (module docstring)."""
+    """Lock-step co-simulation of ``scenario`` with FMI 3.0 early return (module docstring);
+    with a ``sink`` the rows stream to it (:class:`~unstick.recorder.Recorder`)."""
     h, n_steps = scenario.step, scenario.n_steps
-    rows = _Rows()
+    rec = Recorder(scenario, n_steps, h, sink, events=True)
     silence = SilenceWatch(backend.transport, False)
-    missed = refused = do_steps = stick_events = 0
-    latencies: list[float] = []
+    do_steps = 0
     try:
         with Plant(
             fmi_version=3,
@@ -74,65 +50,44 @@ def cosimulate_events(
         ) as plant:
             plant.set_inputs(u=scenario.u, w=scenario.w)
             o = plant.outputs()
-            rows.add(0.0, o, 0.0, False)
-            start = time.perf_counter()
+            rec.sample(0, o.x, o.v, o.stuck, o.mode)
+            pacer = Pacer(h, False, timeout_s)
             pending, seq, n, t = 0.0, 0, 1, 0.0
             while n <= n_steps:
-                delivered = 0.0
                 if pending != 0.0:
                     plant.apply_impulse(pending)
-                    delivered, pending = pending, 0.0
+                    rec.add_impulse(n, pending)
+                    pending = 0.0
                 t_n = n * h
                 reached, early = plant.do_step(t, t_n - t)
                 do_steps += 1
                 o = plant.outputs()
-                stick_events = int(o.stick_events)
+                rec.stick_events = int(o.stick_events)
                 if early:
                     t = reached
-                    rows.add(t, o, delivered, True)
+                    rec.sample_at(t, o.x, o.v, o.stuck, o.mode)
                     if not o.stuck:
                         continue  # breakaway, reversal, crossing x0: recorded, not offered
                 else:
                     t = t_n
-                    rows.add(t, o, delivered, False)
+                    rec.sample(n, o.x, o.v, o.stuck, o.mode)
                     if progress is not None:
                         progress(n, n_steps)
                     n += 1
                 seq += 1
                 ans = backend.exchange(seq, t, o.x, o.stuck, timeout_s)
                 if ans.missed:
-                    missed += 1
-                    silence.missed(time.perf_counter() - start)
+                    rec.missed += 1
+                    silence.missed(pacer.elapsed())
                     continue
                 silence.heard()
-                if ans.latency_s is not None:
-                    latencies.append(ans.latency_s)
-                refused += int(ans.refused)
+                rec.answer(ans)
                 pending = ans.impulse
-            wall = time.perf_counter() - start
-            silence.finish(n_steps, missed)
+            wall = pacer.elapsed()
+            silence.finish(n_steps, rec.missed)
     except PlantError as exc:
         raise UserError(plant_error_message(exc)) from None
-    times = np.array(rows.time, dtype=float)
-    return RunResult(
-        scenario=scenario,
-        transport=backend.transport,
-        realtime=False,
-        time=times,
-        x=np.array(rows.x, dtype=float),
-        v=np.array(rows.v, dtype=float),
-        stuck=np.array(rows.stuck, dtype=bool),
-        mode=np.array(rows.mode, dtype=np.int8),
-        impulse=np.array(rows.impulse, dtype=float),
-        u=np.full(len(times), scenario.u),
-        w=np.array([scenario.disturbance(float(ti)) for ti in times]),
-        wall_time_s=wall,
-        stick_events=stick_events,
-        missed_deadlines=missed,
-        refused_impulses=refused,
-        overruns=0,
-        latencies_s=latencies,
-        event=np.array(rows.event, dtype=bool),
-        fmi_version=3,
-        do_steps=do_steps,
-    )
+    rec.do_steps = do_steps
+    result = rec.result(backend.transport, pacer, wall)
+    result.fmi_version = 3
+    return result

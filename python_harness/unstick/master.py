@@ -14,7 +14,8 @@ round-trip latency of every answer is recorded.
 
 The loop (:func:`cosimulate`) has three helpers, one job each: :class:`Pacer` (how long to wait
 for answer n), :class:`SilenceWatch` (when an ECU that never answered counts as silent) and
-:class:`Recorder` (the rows and counters that become the :class:`~unstick.result.RunResult`).
+:class:`~unstick.recorder.Recorder` (the rows and counters that become the
+:class:`~unstick.result.RunResult`; with a ``sink`` the rows stream to it).
 """
 
 from __future__ import annotations
@@ -23,11 +24,10 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-import numpy as np
-
-from unstick.backends import Answer, Backend, make_backend, parse_transport
+from unstick.backends import Backend, make_backend, parse_transport
 from unstick.errors import UserError, shorten
-from unstick.plant import Plant, PlantError, PlantOutputs
+from unstick.plant import Plant, PlantError
+from unstick.recorder import Recorder, RowSink
 from unstick.result import RunResult
 from unstick.scenario import Scenario
 
@@ -52,10 +52,12 @@ def run_scenario(
     timeout_s: float = LOCKSTEP_TIMEOUT_S,
     fmi: int = 2,
     sample_only: bool = False,
+    sink: RowSink | None = None,
 ) -> RunResult:
     """Build the backend for ``transport`` and co-simulate ``scenario`` with it: sampled on
     t_n = n·h with the FMI ``fmi`` FMU, or with ``fmi=3`` event-driven
-    (:mod:`unstick.event_master`) unless ``sample_only``."""
+    (:mod:`unstick.event_master`) unless ``sample_only``. With a ``sink`` the rows stream to it
+    and the result keeps only the summary (:class:`~unstick.recorder.Recorder`)."""
     tr = parse_transport(transport)
     event_driven = fmi == 3 and not sample_only
     if fmi not in (2, 3):
@@ -70,7 +72,9 @@ def run_scenario(
         if event_driven:
             from unstick.event_master import cosimulate_events
 
-            result = cosimulate_events(scenario, backend, progress=progress, timeout_s=timeout_s)
+            result = cosimulate_events(
+                scenario, backend, progress=progress, timeout_s=timeout_s, sink=sink
+            )
         else:
             result = cosimulate(
                 scenario,
@@ -79,6 +83,7 @@ def run_scenario(
                 progress=progress,
                 timeout_s=timeout_s,
                 fmi_version=fmi,
+                sink=sink,
             )
         result.link_counters = backend.counters()
         return result
@@ -140,52 +145,6 @@ class SilenceWatch:
             )
 
 
-class Recorder:
-    """The rows t_n = n·h (n = 0..N) and the answer counters of one run."""
-
-    def __init__(self, n_steps: int, h: float) -> None:
-        self.time = np.arange(n_steps + 1, dtype=float) * h
-        self.x = np.empty(n_steps + 1)
-        self.v = np.empty(n_steps + 1)
-        self.stuck = np.zeros(n_steps + 1, dtype=bool)
-        self.mode = np.zeros(n_steps + 1, dtype=np.int8)
-        self.impulse = np.zeros(n_steps + 1)
-        self.missed = self.refused = 0
-        self.latencies: list[float] = []
-        self.stick_events = 0
-
-    def sample(self, n: int, o: PlantOutputs) -> None:
-        self.x[n], self.v[n], self.stuck[n], self.mode[n] = o.x, o.v, o.stuck, o.mode
-        self.stick_events = int(o.stick_events)
-
-    def answer(self, ans: Answer) -> None:
-        if ans.latency_s is not None:
-            self.latencies.append(ans.latency_s)
-        if ans.refused:
-            self.refused += 1
-
-    def result(self, scenario: Scenario, transport: str, pacer: Pacer, wall: float) -> RunResult:
-        return RunResult(
-            scenario=scenario,
-            transport=transport,
-            realtime=pacer.realtime,
-            time=self.time,
-            x=self.x,
-            v=self.v,
-            stuck=self.stuck,
-            mode=self.mode,
-            impulse=self.impulse,
-            u=np.full(len(self.time), scenario.u),
-            w=np.array([scenario.disturbance(t) for t in self.time]),
-            wall_time_s=wall,
-            stick_events=self.stick_events,
-            missed_deadlines=self.missed,
-            refused_impulses=self.refused,
-            overruns=pacer.overruns,
-            latencies_s=self.latencies,
-        )
-
-
 def cosimulate(
     scenario: Scenario,
     backend: Backend,
@@ -194,27 +153,31 @@ def cosimulate(
     progress: Progress | None = None,
     timeout_s: float = LOCKSTEP_TIMEOUT_S,
     fmi_version: int = 2,
+    sink: RowSink | None = None,
 ) -> RunResult:
     """The master loop (see the module docstring); ``fmi_version`` picks the plant FMU (FMI 3.0
     here is sampled exactly like 2.0: no early return)."""
     h, n_steps = scenario.step, scenario.n_steps
-    rec = _allocate(n_steps, h)
+    rec = Recorder(scenario, n_steps, h, sink)
     silence = SilenceWatch(backend.transport, realtime)
     try:
         with Plant(
             parameters=scenario.plant_parameters(), start_time=0.0, fmi_version=fmi_version
         ) as plant:
             plant.set_inputs(u=scenario.u, w=scenario.w)
-            rec.sample(0, plant.outputs())
+            o = plant.outputs()
+            rec.sample(0, o.x, o.v, o.stuck, o.mode)
             pending = 0.0
             pacer = Pacer(h, realtime, timeout_s)
             for n in range(1, n_steps + 1):
                 if pending != 0.0:
                     plant.apply_impulse(pending)
-                    rec.impulse[n], pending = pending, 0.0
+                    rec.add_impulse(n, pending)
+                    pending = 0.0
                 plant.do_step((n - 1) * h, h)
                 o = plant.outputs()
-                rec.sample(n, o)
+                rec.sample(n, o.x, o.v, o.stuck, o.mode)
+                rec.stick_events = int(o.stick_events)
                 ans = backend.exchange(n, n * h, o.x, o.stuck, pacer.answer_wait(n))
                 if progress is not None:
                     progress(n, n_steps)
@@ -229,7 +192,7 @@ def cosimulate(
             silence.finish(n_steps, rec.missed)
     except PlantError as exc:
         raise UserError(plant_error_message(exc)) from None
-    result = rec.result(scenario, backend.transport, pacer, wall)
+    result = rec.result(backend.transport, pacer, wall)
     result.fmi_version = fmi_version
     return result
 
@@ -243,15 +206,6 @@ def plant_error_message(exc: PlantError) -> str:
         head = text.split(": ", 1)[0]
         text = f"{head}: {'; '.join(causes)}" if causes else head
     return f"plant (FMU) error: {shorten(text, PLANT_ERROR_LIMIT)}"
-
-
-def _allocate(n_steps: int, h: float) -> Recorder:
-    try:
-        return Recorder(n_steps, h)
-    except MemoryError:
-        raise UserError(
-            f"{n_steps} steps do not fit in memory; use a larger step or a shorter stop time"
-        ) from None
 
 
 __all__ = ["LOCKSTEP_TIMEOUT_S", "SILENCE_LIMIT", "Progress", "cosimulate", "run_scenario"]

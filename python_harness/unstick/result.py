@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import itertools
+import math
+import random
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -17,73 +19,232 @@ if TYPE_CHECKING:
     import pandas as pd
 
 FloatArray = npt.NDArray[np.float64]
+#: Rows as named columns (``time``, ``x``, ... and ``event`` in an event-driven run).
+Columns = dict[str, np.ndarray]
 
 #: Columns of ``<scenario>.csv`` and of :meth:`RunResult.to_dataframe`, in order.
 COLUMNS: tuple[str, ...] = ("time", "x", "v", "stuck", "mode", "impulse", "u", "w")
 #: The extra column of an event-driven (FMI 3.0) run: 1 on a row at a friction mode switch.
 EVENT_COLUMN = "event"
+#: Latencies kept for the quantiles (a uniform reservoir sample beyond this many answers).
+LATENCY_SAMPLE = 65536
+
+
+class LatencyStats:
+    """Round-trip latencies as running statistics (count, mean, max) plus a bounded uniform
+    sample (reservoir, fixed seed) for the p99: memory does not grow with the run."""
+
+    def __init__(self, limit: int = LATENCY_SAMPLE) -> None:
+        self.count = 0
+        self.total = 0.0
+        self.max = -math.inf
+        self.sample: list[float] = []
+        self._limit = limit
+        self._rng = random.Random(0x5EED)
+
+    def add(self, value: float) -> None:
+        self.count += 1
+        self.total += value
+        if value > self.max:
+            self.max = value
+        if len(self.sample) < self._limit:
+            self.sample.append(value)
+        else:
+            j = self._rng.randrange(self.count)
+            if j < self._limit:
+                self.sample[j] = value
+
+    def summary(self) -> dict[str, Any]:
+        if not self.count:
+            return {"count": 0, "mean": None, "p99": None, "max": None}
+        return {
+            "count": self.count,
+            "mean": self.total / self.count,
+            "p99": float(np.quantile(np.asarray(self.sample, dtype=float), 0.99)),
+            "max": self.max,
+        }
+
+
+@dataclass
+class RunStats:
+    """What the summary needs of the rows, gathered chunk by chunk (:class:`StatsAccumulator`)
+    whether the rows are kept or streamed to a file."""
+
+    rows: int
+    stuck_positions: list[float]
+    impulse_values: list[float]
+    impulse_times: list[float]
+    final_x: float
+    final_v: float
+    final_stuck: bool
+    event_rows: int
+
+
+class StatsAccumulator:
+    """Builds :class:`RunStats` from the rows fed in order, in chunks of any size (the result
+    does not depend on the chunking).
+
+    A stuck episode starts at row n >= 1 when it is stuck and row n-1 was not, or an impulse
+    was delivered during its step, or the position changed (it slipped and stuck again within
+    one step); row 0, the initial state before the inputs act, never starts one. The impulse of
+    row n was delivered at the time of row n-1."""
+
+    def __init__(self) -> None:
+        self._rows = 0
+        self._stuck_positions: list[float] = []
+        self._impulse_values: list[float] = []
+        self._impulse_times: list[float] = []
+        self._event_rows = 0
+        self._last_t = math.nan
+        self._last_x = math.nan
+        self._last_v = math.nan
+        self._last_s = False
+
+    def feed(self, cols: Columns) -> None:
+        t, x, p = cols["time"], cols["x"], cols["impulse"]
+        s = np.asarray(cols["stuck"], dtype=bool)
+        k = len(t)
+        if k == 0:
+            return
+        if self._rows == 0:
+            s = s.copy()
+            s[0] = False
+            first_moved = True
+        else:
+            first_moved = bool(x[0] != self._last_x)
+        prev = np.concatenate(([self._last_s], s[:-1]))
+        moved = np.concatenate(([first_moved], x[1:] != x[:-1]))
+        starts = s & (~prev | (p != 0.0) | moved)
+        self._stuck_positions.extend(x[starts].tolist())
+        fired = p != 0.0
+        if fired.any():
+            prev_t = np.concatenate(([self._last_t], t[:-1]))
+            self._impulse_values.extend(p[fired].tolist())
+            self._impulse_times.extend(prev_t[fired].tolist())
+        event = cols.get(EVENT_COLUMN)
+        if event is not None:
+            self._event_rows += int(np.count_nonzero(event))
+        self._last_t, self._last_x, self._last_v = float(t[-1]), float(x[-1]), float(cols["v"][-1])
+        self._last_s = bool(s[-1])
+        self._rows += k
+
+    def finish(self) -> RunStats:
+        return RunStats(
+            rows=self._rows,
+            stuck_positions=self._stuck_positions,
+            impulse_values=self._impulse_values,
+            impulse_times=self._impulse_times,
+            final_x=self._last_x,
+            final_v=self._last_v,
+            final_stuck=self._last_s,
+            event_rows=self._event_rows,
+        )
+
+
+def stats_of(cols: Columns) -> RunStats:
+    """:class:`RunStats` of rows held in memory."""
+    acc = StatsAccumulator()
+    acc.feed(cols)
+    return acc.finish()
 
 
 @dataclass
 class RunResult:
-    """Everything one co-simulation produced; rows are communication points t_n = n·h."""
+    """Everything one co-simulation produced; rows are communication points t_n = n·h (and,
+    in an event-driven run, event instants). ``rows`` is None when they were streamed to a
+    file (the CLI): then the summary, the counters and the plot's envelope remain."""
 
     scenario: Scenario
     transport: str
     realtime: bool
-    time: FloatArray
-    x: FloatArray
-    v: FloatArray
-    stuck: npt.NDArray[np.bool_]
-    mode: npt.NDArray[np.int8]
-    impulse: FloatArray  # row n: momentum delivered at the start of step n, i.e. at t_{n-1}
-    u: FloatArray
-    w: FloatArray
+    rows: Columns | None
+    stats: RunStats
     wall_time_s: float
     stick_events: int
     missed_deadlines: int
     refused_impulses: int
     overruns: int
-    latencies_s: list[float] = field(default_factory=list)
+    latency: LatencyStats = field(default_factory=LatencyStats)
     link_counters: dict[str, int] | None = None  # CAN transports: the link's counters
-    # event-driven FMI 3.0 runs (unstick.event_master): rows at mode switches are marked here
-    event: npt.NDArray[np.bool_] | None = None
     fmi_version: int = 2  # of the plant FMU
     do_steps: int | None = None  # fmiXDoStep calls (None: one per row)
+    #: the plot's decimated rows (unstick.envelope) when the rows were streamed
+    envelope: Columns | None = None
+
+    # ---- rows -----------------------------------------------------------------------------
+    def _col(self, name: str) -> np.ndarray:
+        if self.rows is None:
+            raise UserError("the rows of this run were streamed to its file and are not in memory")
+        return self.rows[name]
+
+    @property
+    def time(self) -> FloatArray:
+        return self._col("time")
+
+    @property
+    def x(self) -> FloatArray:
+        return self._col("x")
+
+    @property
+    def v(self) -> FloatArray:
+        return self._col("v")
+
+    @property
+    def stuck(self) -> npt.NDArray[np.bool_]:
+        return self._col("stuck")
+
+    @property
+    def mode(self) -> npt.NDArray[np.int8]:
+        return self._col("mode")
+
+    @property
+    def impulse(self) -> FloatArray:
+        """Row n: momentum delivered at the start of step n, i.e. at t_{n-1}."""
+        return self._col("impulse")
+
+    @property
+    def u(self) -> FloatArray:
+        return self._col("u")
+
+    @property
+    def w(self) -> FloatArray:
+        return self._col("w")
+
+    @property
+    def event(self) -> npt.NDArray[np.bool_] | None:
+        """Event-driven (FMI 3.0) runs: True on the rows at mode switches; else None."""
+        return self._col(EVENT_COLUMN) if EVENT_COLUMN in (self.rows or {}) else None
+
+    @property
+    def latencies_s(self) -> list[float]:
+        """The answers' round-trip latencies: all of them, or a uniform sample of
+        LATENCY_SAMPLE beyond that many (``latency.count`` is the number)."""
+        return list(self.latency.sample)
 
     # ---- derived --------------------------------------------------------------------------
     @property
     def steps(self) -> int:
-        return len(self.time) - 1
+        return self.stats.rows - 1
 
     @property
     def final_x(self) -> float:
         """Position at the last communication point (m)."""
-        return float(self.x[-1])
+        return self.stats.final_x
 
     @property
     def impulse_values(self) -> list[float]:
-        return [float(p) for p in self.impulse if p != 0.0]
+        return list(self.stats.impulse_values)
 
     @property
     def impulse_times(self) -> list[float]:
         """Delivery instants t_{n-1} of the impulses."""
-        idx = np.nonzero(self.impulse)[0]
-        return [float(self.time[i - 1]) for i in idx]
+        return list(self.stats.impulse_times)
 
     @property
     def stuck_positions(self) -> list[float]:
-        """x at the first sample n >= 1 of every stuck episode seen at the communication points.
-
-        A sample starts an episode when it is stuck and the previous one was not, or an
-        impulse was delivered during its step, or the position changed (it slipped and stuck
-        again within one step)."""
-        s = self.stuck.astype(bool)
-        s[0] = False  # row 0 is the initial state, before the inputs act; never offered
-        prev = np.concatenate(([False], s[:-1]))
-        moved = np.concatenate(([True], self.x[1:] != self.x[:-1]))
-        starts = np.nonzero(s & (~prev | (self.impulse != 0.0) | moved))[0]
-        return [float(self.x[i]) for i in starts]
+        """x at the first sample n >= 1 of every stuck episode seen at the communication points
+        (:class:`StatsAccumulator`)."""
+        return list(self.stats.stuck_positions)
 
     @property
     def contraction_ratios(self) -> list[float]:
@@ -96,11 +257,10 @@ class RunResult:
     def converged(self) -> bool:
         """Stuck at the end within the controller's tolerance band of r (at least 1e-9 m)."""
         tol = max(float(self.scenario.controller.get("tolerance", 0.0)), 1e-9)
-        return bool(self.stuck[-1]) and abs(self.final_x - self.scenario.setpoint) <= tol
+        return self.stats.final_stuck and abs(self.final_x - self.scenario.setpoint) <= tol
 
     def summary(self) -> dict[str, Any]:
         """The ``summary.json`` object (docs/spec.md §7 keys first, then extras)."""
-        lat = np.asarray(self.latencies_s, dtype=float)
         return {
             "scenario": self.scenario.name,
             "transport": self.transport,
@@ -118,7 +278,7 @@ class RunResult:
             "stop_time": self.scenario.stop_time,
             "realtime": self.realtime,
             "setpoint": self.scenario.setpoint,
-            "final_v": float(self.v[-1]),
+            "final_v": self.stats.final_v,
             "impulse_times": self.impulse_times,
             "refused_impulses": self.refused_impulses,
             "realtime_overruns": self.overruns,
@@ -127,21 +287,16 @@ class RunResult:
             "contraction_ratios": self.contraction_ratios,
             "fmi": self.fmi_version,
             "do_steps": self.steps if self.do_steps is None else self.do_steps,
-            "event_rows": 0 if self.event is None else int(np.count_nonzero(self.event)),
+            "event_rows": self.stats.event_rows,
             "can_link": self.link_counters,
-            "latency_s": {
-                "count": int(lat.size),
-                "mean": float(lat.mean()) if lat.size else None,
-                "p99": float(np.quantile(lat, 0.99)) if lat.size else None,
-                "max": float(lat.max()) if lat.size else None,
-            },
+            "latency_s": self.latency.summary(),
         }
 
     # ---- export ---------------------------------------------------------------------------
     def columns(self) -> dict[str, np.ndarray]:
         """The rows as named columns (the CSV's), ``stuck`` as bool and ``mode`` as int8; an
         event-driven run adds ``event``."""
-        cols = {name: getattr(self, name) for name in COLUMNS}
+        cols = {name: self._col(name) for name in COLUMNS}
         if self.event is not None:
             cols[EVENT_COLUMN] = self.event
         return cols

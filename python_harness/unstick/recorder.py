@@ -1,0 +1,201 @@
+"""The rows and counters of one run, recorded by the master loops (:mod:`unstick.master`,
+:mod:`unstick.event_master`) through a scalar API: no object per step.
+
+Rows go into preallocated numpy chunks, written through memoryviews (cheap per call). Without
+a sink (the Python API) the filled chunks are kept and the result has every row. With a sink
+(the CLI) every filled chunk is handed to the sink (the CSV or Parquet being written, the plot's
+envelope) and reused, so memory holds one chunk plus what the summary needs
+(:class:`unstick.result.RunStats`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Protocol
+
+import numpy as np
+
+from unstick.errors import UserError
+from unstick.result import Columns, LatencyStats, RunResult, RunStats, StatsAccumulator
+from unstick.scenario import Scenario
+
+if TYPE_CHECKING:
+    from unstick.backends import Answer
+    from unstick.master import Pacer
+
+#: Rows per chunk handed to a sink (the chunk is reused: memory does not grow with the run).
+SINK_CHUNK_ROWS = 8192
+#: Rows of each further chunk when a run without a sink outgrows its first (event rows).
+GROW_CHUNK_ROWS = 4096
+
+
+class RowSink(Protocol):
+    """Receives the rows of a run in order, one chunk at a time (the arrays are reused after
+    the call returns: copy what must be kept)."""
+
+    def write(self, cols: Columns) -> None: ...
+
+
+def disturbance_fn(scenario: Scenario):  # type: ignore[no-untyped-def]
+    """w(t) of ``scenario`` as a plain function, bit-identical to ``scenario.disturbance``."""
+    w0 = scenario.w
+    amp, omega, phase = (scenario.plant_value(k) for k in ("w_amplitude", "w_omega", "w_phase"))
+    sin = math.sin
+
+    def w(t: float) -> float:
+        return w0 + amp * sin(omega * t + phase)
+
+    return w
+
+
+class _Chunk:
+    """Preallocated row arrays, with memoryviews for cheap scalar writes."""
+
+    def __init__(self, rows: int, events: bool) -> None:
+        self.time = np.empty(rows)
+        self.x = np.empty(rows)
+        self.v = np.empty(rows)
+        self.stuck = np.zeros(rows, dtype=bool)
+        self.mode = np.zeros(rows, dtype=np.int8)
+        self.impulse = np.zeros(rows)
+        self.event = np.zeros(rows, dtype=bool) if events else None
+        self.rows = rows
+
+    def clear(self) -> None:
+        self.impulse[:] = 0.0
+        if self.event is not None:
+            self.event[:] = False
+
+
+class Recorder:
+    """The rows t_n = n·h (and, in an event-driven run, the event rows) and the counters of
+    one run. The loop calls :meth:`sample` (a grid row), :meth:`sample_at` (an event row),
+    :meth:`add_impulse` (delivered at the start of the next row's step), :meth:`answer`, and
+    sets ``missed``, ``stick_events`` (and ``do_steps``) directly; :meth:`result` ends it."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        n_steps: int,
+        h: float,
+        sink: RowSink | None = None,
+        *,
+        events: bool = False,
+    ) -> None:
+        self.scenario, self.h, self.sink, self.events = scenario, h, sink, events
+        self.missed = 0
+        self.refused = 0
+        self.stick_events = 0
+        self.do_steps: int | None = None
+        self.latency = LatencyStats()
+        self._stats = StatsAccumulator()
+        self._w = disturbance_fn(scenario)
+        self._kept: list[Columns] = []
+        rows = SINK_CHUNK_ROWS if sink is not None else n_steps + 1
+        try:
+            self._use(_Chunk(rows, events))
+        except (MemoryError, ValueError):
+            raise UserError(
+                f"{n_steps} steps do not fit in memory; use a larger step or a shorter stop time"
+            ) from None
+
+    def _use(self, chunk: _Chunk) -> None:
+        self._chunk = chunk
+        self._t, self._x, self._v = (memoryview(a) for a in (chunk.time, chunk.x, chunk.v))
+        self._s, self._m = memoryview(chunk.stuck), memoryview(chunk.mode)
+        self._p = memoryview(chunk.impulse)
+        self._e = None if chunk.event is None else memoryview(chunk.event)
+        self._i, self._cap = 0, chunk.rows
+
+    # ---- the loop's API -------------------------------------------------------------------
+    def sample(self, n: int, x: float, v: float, stuck: bool, mode: int) -> None:
+        """Row of grid point t_n = n·h."""
+        i = self._i
+        self._t[i] = n * self.h
+        self._x[i], self._v[i], self._s[i], self._m[i] = x, v, stuck, mode
+        self._i = i = i + 1
+        if i == self._cap:
+            self._flush()
+
+    def sample_at(self, t: float, x: float, v: float, stuck: bool, mode: int) -> None:
+        """Row of an event at ``t`` (marked in the ``event`` column)."""
+        i = self._i
+        self._t[i] = t
+        self._x[i], self._v[i], self._s[i], self._m[i] = x, v, stuck, mode
+        if self._e is not None:
+            self._e[i] = True
+        self._i = i = i + 1
+        if i == self._cap:
+            self._flush()
+
+    def add_impulse(self, n: int, p: float) -> None:
+        """Momentum ``p`` delivered at the start of step ``n``: recorded on the next row."""
+        self._p[self._i] = p
+
+    def answer(self, ans: Answer) -> None:
+        """Count an answer: its latency (where it has one) and whether it was refused."""
+        if ans.latency_s is not None:
+            self.latency.add(ans.latency_s)
+        if ans.refused:
+            self.refused += 1
+
+    # ---- chunks ---------------------------------------------------------------------------
+    def _columns(self, k: int) -> Columns:
+        c = self._chunk
+        cols: Columns = {
+            "time": c.time[:k],
+            "x": c.x[:k],
+            "v": c.v[:k],
+            "stuck": c.stuck[:k],
+            "mode": c.mode[:k],
+            "impulse": c.impulse[:k],
+            "u": np.full(k, self.scenario.u),
+            "w": np.array([self._w(t) for t in c.time[:k].tolist()], dtype=float),
+        }
+        if c.event is not None:
+            cols["event"] = c.event[:k]
+        return cols
+
+    def _flush(self) -> None:
+        k = self._i
+        if k == 0:
+            return
+        cols = self._columns(k)
+        self._stats.feed(cols)
+        if self.sink is not None:
+            self.sink.write(cols)
+            self._chunk.clear()
+            self._i = 0
+        else:
+            self._kept.append(cols)
+            self._use(_Chunk(GROW_CHUNK_ROWS, self.events))
+
+    def result(self, transport: str, pacer: Pacer, wall: float) -> RunResult:
+        """The run's :class:`RunResult` (with a sink: its summary only, the rows are in the
+        sink)."""
+        self._flush()
+        rows: Columns | None = None
+        if self.sink is None:
+            if len(self._kept) == 1:
+                rows = self._kept[0]
+            else:
+                rows = {k: np.concatenate([c[k] for c in self._kept]) for k in self._kept[0]}
+            self._kept = []
+        stats: RunStats = self._stats.finish()
+        return RunResult(
+            scenario=self.scenario,
+            transport=transport,
+            realtime=pacer.realtime,
+            rows=rows,
+            stats=stats,
+            wall_time_s=wall,
+            stick_events=self.stick_events,
+            missed_deadlines=self.missed,
+            refused_impulses=self.refused,
+            overruns=pacer.overruns,
+            latency=self.latency,
+            do_steps=self.do_steps,
+        )
+
+
+__all__ = ["GROW_CHUNK_ROWS", "SINK_CHUNK_ROWS", "Recorder", "RowSink", "disturbance_fn"]
