@@ -127,3 +127,35 @@ def test_c_protect_equals_python(c_e2e: ModuleType) -> None:
         buf = ffi.new("uint8_t[8]", data)
         assert lib.unstick_e2e_protect(data_id, buf, counter, ffi.NULL, 0) == 0
         assert bytes(buf) == e2e.protect(data_id, data, counter)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_same_verdict_with_implicit_time(c_e2e: ModuleType, seed: int) -> None:
+    """PlantState-like streams protected with the TimeUs of a step, checked against the time the
+    receiver expects (equal most of the time, another step's or none otherwise): C and Python
+    agree on every frame, and a frame passes only with the time it was protected with."""
+    ffi, lib = c_e2e.ffi, c_e2e.lib
+    rng = random.Random(100 + seed)
+    crx = ffi.new("unstick_e2e_rx_t *")
+    assert lib.unstick_e2e_rx_init(crx) == 0
+    prx = e2e.E2eReceiver(0x110)
+    c, oks, bad = 0, 0, 0
+    for n in range(3000):
+        t = 10_000 * (n + 1)
+        sent = t if rng.random() < 0.8 else rng.choice([None, t + 10_000 * 256, t + 1])
+        want = t if rng.random() < 0.9 else None
+        c = (c + 1) % 256
+        imp = b"" if sent is None else e2e.time_implicit(sent)
+        f = e2e.protect(0x110, rng.randbytes(8), c, implicit=imp)
+        exp = b"" if want is None else e2e.time_implicit(want)
+        cbuf = ffi.new("uint8_t[5]", exp) if exp else ffi.NULL
+        got_c = lib.unstick_e2e_check(crx, 0x110, f, 8, cbuf, len(exp))
+        got_py = prx.check(f, implicit=exp)
+        assert (got_c == lib.UNSTICK_E2E_OK) == (got_py is e2e.E2eStatus.OK), (seed, n)
+        assert (got_c == lib.UNSTICK_E2E_ERR_CRC) == (got_py is e2e.E2eStatus.BAD_CRC), (seed, n)
+        if imp != exp:
+            assert got_py is e2e.E2eStatus.BAD_CRC  # none of these pairs is blind to the CRC
+            bad += 1
+        else:
+            oks += got_py is e2e.E2eStatus.OK
+    assert oks > 1500 and bad > 300  # both paths exercised
