@@ -1,33 +1,49 @@
-"""The ``virtual`` CAN transport against its raw floor, in one run.
+"""``virtual`` against ``sil`` per co-simulation step, in one run: instructions (valgrind
+callgrind, load-independent) and wall time (paired, load-dependent), with the bus floor that bounds
+``virtual``.
 
-    python bench/bench_can_virtual.py [--steps N] [--quick] [--out FILE.json]
+    python bench/bench_can_virtual.py [--steps N] [--repeat R] [--no-callgrind] [--quick]
+                                      [--out FILE.json]
 
-Three figures, each p50/p99 round trip and steps per second over N lock-step steps:
+Workload: the ``paper-spring`` scenario (h = 0.01 s: slide, stick, one impulse, converge; the
+ECU's 10 Hz EcuStatus every 10 steps), whole master-loop steps (``unstick.master.cosimulate``: FMU
+step, outputs, exchange, recording) on ``sil`` and on ``virtual`` (lock-step: SimTime and
+PlantState to the C node hosted through cffi and driven in the waiting call, ImpulseCmd back,
+every frame a python-can message on python-can's ``virtual`` bus).
 
-1. ``floor``   -- the raw link: a python-can ``virtual`` bus ping-pong, one 8-byte frame out and
-   one back, echoed by a thread on a second bus (python-can's own cost plus the thread hand-off);
-2. ``link``    -- :class:`unstick.can.PlantLink` against the ECU node that ``virtual`` hosts
-   (:class:`unstick.can.PythonEcuNode`) on its thread: E2E, codec and the controller on both
-   sides; ``link_driven`` the same with the node driven by the waiting side, no thread (the C
-   node's lock-step mode);
-3. ``backend`` -- the ``virtual`` backend's ``exchange`` as the co-simulation master calls it,
-   next to the ``sil`` backend's (the per-step cost the harness sees).
+1. ``callgrind`` -- instructions per step (Ir), each measured in a child process under
+   ``valgrind --tool=callgrind --instr-atstart=no``, instrumented only around the measured call
+   (a tiny C library toggles it), as the difference of two run lengths divided by their
+   difference in steps (set-up and first-call costs cancel):
 
-The node's implementation is printed (``node``): the figures of the old Python node and of the
-C node hosted through cffi are both kept in docs/performance.md. Compare figures as ratios
-within one run: the machine is shared.
+   - ``sil_step`` / ``virtual_step``: whole co-simulation steps (paper-spring, 1000 vs 10 steps);
+   - ``sil_exchange`` / ``virtual_exchange``: the backend's ``exchange`` alone;
+   - ``bus_floor``: the python-can part of one lock-step step and nothing else -- three frames
+     (two out, one back) sent and received on python-can's virtual bus as python-can messages;
+     ``bus_floor_busframe`` the same with :class:`unstick.can.wire.BusFrame` (the message
+     ``virtual`` sends, cheaper to copy). The gap ``virtual_exchange - bus_floor_busframe`` is
+     what the codec, E2E, the node and the harness add.
+
+2. ``time`` -- ``sil`` and ``virtual`` measured alternately ``R`` times, the median of the
+   per-pair ratios: the loop's wall time per step (``RunResult.wall_time_s``), process CPU time
+   per step (a full run minus a 10-step run), CPU time per ``exchange``. Load-dependent: on a
+   shared machine read the callgrind figures.
+
+``--quick`` makes everything small (seconds; no figure is asserted). Valgrind is required for
+``callgrind`` (``--no-callgrind`` skips it).
 """
 
 from __future__ import annotations
 
 import argparse
+import ctypes
 import json
 import os
 import platform
 import statistics
+import subprocess
 import sys
 import tempfile
-import threading
 import time
 import uuid
 from collections.abc import Callable
@@ -35,188 +51,298 @@ from pathlib import Path
 from typing import Any
 
 import can
-import unstick.can as ucan
-from unstick.backends import make_backend
-from unstick.controller import ControllerParams
+
+SCENARIO = "paper-spring"
+CG_SOURCE = """#include <valgrind/callgrind.h>
+void bench_cg_on(void) { CALLGRIND_ZERO_STATS; CALLGRIND_START_INSTRUMENTATION; }
+void bench_cg_off(void) { CALLGRIND_STOP_INSTRUMENTATION; CALLGRIND_DUMP_STATS_AT("window"); }
+"""
 
 
-def summarize(rtts_s: list[float], wall_s: float) -> dict[str, float]:
-    q = statistics.quantiles(rtts_s, n=100, method="inclusive")
-    return {
-        "steps": len(rtts_s),
-        "p50_us": q[49] * 1e6,
-        "p99_us": q[98] * 1e6,
-        "steps_per_s": len(rtts_s) / wall_s,
-    }
-
-
-def timed(steps: int, one: Callable[[int], None]) -> dict[str, float]:
-    rtts = []
-    t_start = time.perf_counter()
-    for seq in range(steps):
-        t0 = time.perf_counter()
-        one(seq)
-        rtts.append(time.perf_counter() - t0)
-    return summarize(rtts, time.perf_counter() - t_start)
-
-
-def channel() -> str:
-    return f"virtual:bench-{uuid.uuid4().hex[:8]}"
-
-
-def bench_floor(steps: int) -> dict[str, float]:
-    """python-can virtual bus ping-pong: a thread echoes every frame back on its own bus."""
-    spec = channel()
-    with ucan.open_bus(spec) as a, ucan.open_bus(spec) as b:
-        stop = threading.Event()
-
-        def echo() -> None:
-            while not stop.is_set():
-                msg = b.recv(timeout=0.02)
-                if msg is not None:
-                    b.send(can.Message(arbitration_id=0x101, data=msg.data, is_extended_id=False))
-
-        th = threading.Thread(target=echo, daemon=True)
-        th.start()
-        data = bytes(8)
-
-        def one(seq: int) -> None:
-            a.send(can.Message(arbitration_id=0x110, data=data, is_extended_id=False))
-            if a.recv(timeout=2.0) is None:
-                raise RuntimeError(f"no echo at step {seq}")
-
-        try:
-            return timed(steps, one)
-        finally:
-            stop.set()
-            th.join()
-
-
+# ---- the measured workloads (run in this process, or in a callgrind child) ------------------
 def sample(seq: int) -> tuple[float, float, bool]:
-    """(t, x, stuck) of step ``seq`` at h = 1 ms: mostly sliding, stuck every 50th step."""
+    """(t, x, stuck) of exchange ``seq`` at h = 1 ms: mostly sliding, stuck every 50th step."""
     return seq * 1e-3, 1.0 + 1e-3 * (seq % 100), seq % 50 == 49
 
 
-def bench_link(steps: int, threaded: bool = True) -> dict[str, float]:
-    """PlantLink against the node ``virtual`` hosts, lock-step with simulated time; the node
-    on its thread (``threaded``) or driven by the waiting side (the C node only)."""
-    spec = channel()
-    params = ControllerParams()
-    kwargs: dict[str, Any] = {} if threaded else {"threaded": False}
-    with (
-        ucan.open_bus(spec) as plant_bus,
-        ucan.open_bus(spec) as ecu_bus,
-        ucan.PythonEcuNode(ecu_bus, params, **kwargs) as node,
-    ):
-        link = ucan.PlantLink(plant_bus)
-        sim_time = getattr(link, "send_sim_time", None)
-
-        def one(seq: int) -> None:
-            t, x, stuck = sample(seq)
-            if sim_time is not None:
-                sim_time(round(t * 1e6))
-            link.send_state(seq, x, stuck)
-            if not threaded:
-                node.pump()
-            out: Any = link.receive_command(seq, timeout_s=2.0)
-            if out is None or getattr(out, "outcome", None) not in (None, ucan_ok()):
-                raise RuntimeError(f"no answer at step {seq}: {out!r}")
-
-        return timed(steps, one)
-
-
-def ucan_ok() -> Any:
-    outcome = getattr(ucan, "Outcome", None)
-    return None if outcome is None else outcome.OK
-
-
-def bench_backend(transport: str, steps: int) -> dict[str, float]:
-    backend = make_backend(transport, ControllerParams())
-    try:
-
-        def one(seq: int) -> None:
-            t, x, stuck = sample(seq)
-            ans = backend.exchange(seq, t, x, stuck, 2.0)
-            if getattr(ans, "missed", False):
-                raise RuntimeError(f"{transport}: no answer at step {seq}")
-
-        return timed(steps, one)
-    finally:
-        backend.close()
-
-
-def bench_runs(repeat: int) -> dict[str, float]:
-    """Whole co-simulation steps (plant + exchange): paper-spring, 1000 steps, best of
-    ``repeat``, master loop wall time per step on ``sil`` and ``virtual``."""
-    from unstick.master import run_scenario
+def run_steps(transport: str, steps: int) -> Callable[[], float]:
+    """A whole co-simulation of ``steps`` steps of the scenario on ``transport``; returns its
+    loop wall time (backend and plant set-up are outside it)."""
+    from unstick.backends import make_backend
+    from unstick.master import cosimulate
     from unstick.scenario import load_scenario
 
-    sc = load_scenario("paper-spring")
-    out: dict[str, float] = {}
-    for tr in ("sil", "virtual"):
-        best = min(run_scenario(sc, tr).wall_time_s for _ in range(repeat))
-        out[f"{tr}_us_per_step"] = best / sc.n_steps * 1e6
-    out["virtual_vs_sil"] = out["virtual_us_per_step"] / out["sil_us_per_step"]
-    return out
+    base = load_scenario(SCENARIO)
+    sc = base.with_run_settings(None, steps * base.step)
+
+    def one() -> float:
+        backend = make_backend(transport, sc.controller_params(), sc.max_impulse)
+        try:
+            res = cosimulate(sc, backend)
+        finally:
+            backend.close()
+        if res.missed_deadlines:
+            raise RuntimeError(f"{transport}: {res.missed_deadlines} missed deadlines")
+        return res.wall_time_s
+
+    return one
 
 
-def node_kind() -> str:
-    return "python (EcuNodeLogic)" if hasattr(ucan, "EcuNodeLogic") else "C (unstick._ecu_node)"
+def exchange_steps(transport: str, steps: int) -> tuple[Callable[[], float], Callable[[], None]]:
+    """``steps`` calls of the backend's ``exchange``; and the backend's close."""
+    from unstick.backends import make_backend
+    from unstick.controller import ControllerParams
+
+    backend = make_backend(transport, ControllerParams())
+    start = [0]
+
+    def one() -> float:
+        t0 = time.perf_counter()
+        base = start[0]
+        for seq in range(base, base + steps):
+            t, x, stuck = sample(seq)
+            if backend.exchange(seq, t, x, stuck, 2.0).missed:
+                raise RuntimeError(f"{transport}: no answer at step {seq}")
+        start[0] = base + steps
+        return time.perf_counter() - t0
+
+    return one, backend.close
 
 
+def bus_floor_steps(steps: int, busframe: bool) -> tuple[Callable[[], float], Callable[[], None]]:
+    """The frames of ``steps`` lock-step steps on python-can's virtual bus and nothing else:
+    two frames plant -> node, one node -> plant, each sent and received."""
+    from unstick.can.wire import BusFrame
+
+    spec = f"bench-{uuid.uuid4().hex[:8]}"
+    plant = can.Bus(interface="virtual", channel=spec)
+    node = can.Bus(interface="virtual", channel=spec)
+    kind = BusFrame if busframe else can.Message
+    f1 = kind(arbitration_id=0x108, data=bytearray(8), is_extended_id=False)
+    f2 = kind(arbitration_id=0x110, data=bytearray(8), is_extended_id=False)
+    f3 = kind(arbitration_id=0x100, data=bytearray(8), is_extended_id=False)
+
+    def one() -> float:
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            plant.send(f1)
+            plant.send(f2)
+            node.recv(timeout=0.0)
+            node.recv(timeout=0.0)
+            node.send(f3)
+            if plant.recv(timeout=0.0) is None:
+                raise RuntimeError("virtual bus lost a frame")
+        return time.perf_counter() - t0
+
+    def close() -> None:
+        plant.shutdown()
+        node.shutdown()
+
+    return one, close
+
+
+#: kind -> steps of the long and of the short measured call (full size; --quick: 30 and 10)
+KINDS: dict[str, tuple[int, int]] = {
+    "sil_step": (1000, 10),
+    "virtual_step": (1000, 10),
+    "sil_exchange": (1100, 100),
+    "virtual_exchange": (1100, 100),
+    "bus_floor": (1100, 100),
+    "bus_floor_busframe": (1100, 100),
+}
+QUICK_SIZES = (30, 10)
+
+
+def workload(kind: str, steps: int) -> tuple[Callable[[], Any], Callable[[], None]]:
+    if kind.endswith("_step"):
+        return run_steps(kind.removesuffix("_step"), steps), lambda: None
+    if kind.endswith("_exchange"):
+        return exchange_steps(kind.removesuffix("_exchange"), steps)
+    return bus_floor_steps(steps, busframe=kind.endswith("busframe"))
+
+
+def cg_child(plan: list[tuple[str, int]], lib_path: str) -> int:
+    """Under callgrind: for each (kind, steps) of ``plan``, warm up once, then instrument
+    exactly one measured call and dump its counts (dump i+1 is plan[i])."""
+    cg = ctypes.CDLL(lib_path)
+    for kind, steps in plan:
+        one, close = workload(kind, steps)
+        try:
+            one()  # first calls (imports, caches, the FMU's first extraction) stay outside
+            cg.bench_cg_on()
+            one()
+            cg.bench_cg_off()
+        finally:
+            close()
+    return 0
+
+
+# ---- callgrind driver ----------------------------------------------------------------------
+def callgrind_ir(plan: list[tuple[str, int]], lib: Path, tmp: Path) -> list[int]:
+    """Instructions (Ir) of one measured call of each (kind, steps) of ``plan``, all in one
+    child process under callgrind."""
+    out = tmp / "cg.out"
+    spec = ",".join(f"{kind}:{steps}" for kind, steps in plan)
+    proc = subprocess.run(
+        [
+            "valgrind",
+            "--tool=callgrind",
+            "--instr-atstart=no",
+            f"--callgrind-out-file={out}",
+            sys.executable,
+            str(Path(__file__).resolve()),
+            "--cg-child",
+            spec,
+            str(lib),
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    if proc.returncode != 0:
+        raise RuntimeError(f"callgrind child failed:\n{proc.stderr[-2000:]}")
+    counts = []
+    for i in range(1, len(plan) + 1):  # the client-request dumps: <out>.1, <out>.2, ...
+        text = Path(f"{out}.{i}").read_text()
+        totals = [ln for ln in text.splitlines() if ln.startswith("totals:")]
+        if not totals:
+            raise RuntimeError(f"no totals in callgrind dump {out}.{i}")
+        counts.append(int(totals[0].split()[1]))
+    return counts
+
+
+def bench_callgrind(quick: bool) -> dict[str, Any]:
+    with tempfile.TemporaryDirectory() as d:
+        tmp = Path(d)
+        src, lib = tmp / "cg.c", tmp / "libbenchcg.so"
+        src.write_text(CG_SOURCE)
+        subprocess.run(["cc", "-O2", "-shared", "-fPIC", "-o", str(lib), str(src)], check=True)
+        sizes = {k: QUICK_SIZES if quick else v for k, v in KINDS.items()}
+        plan = [(k, n) for k, (long, short) in sizes.items() for n in (long, short)]
+        irs = dict(zip(plan, callgrind_ir(plan, lib, tmp), strict=True))
+    per_step = {
+        k: (irs[k, long] - irs[k, short]) / (long - short) for k, (long, short) in sizes.items()
+    }
+    ratios = {
+        "virtual_step_vs_sil_step": per_step["virtual_step"] / per_step["sil_step"],
+        "virtual_exchange_vs_sil_exchange": per_step["virtual_exchange"] / per_step["sil_exchange"],
+        "bus_floor_busframe_share_of_virtual_exchange": per_step["bus_floor_busframe"]
+        / per_step["virtual_exchange"],
+    }
+    return {
+        "ir_per_step": {k: round(v) for k, v in per_step.items()},
+        "ratios": {k: round(v, 3) for k, v in ratios.items()},
+        "runs": {
+            k: {"long": long, "ir_long": irs[k, long], "short": short, "ir_short": irs[k, short]}
+            for k, (long, short) in sizes.items()
+        },
+    }
+
+
+# ---- wall and CPU time ------------------------------------------------------------------
+def bench_time(steps: int, repeat: int) -> dict[str, Any]:
+    """Alternating sil / virtual measurements, ``repeat`` pairs: whole runs of the scenario
+    (the loop's wall time per step; process CPU time per step as the difference of a full run
+    and a 10-step run, which removes the set-up) and exchange loops of ``steps`` calls."""
+    from unstick.scenario import load_scenario
+
+    n_run = load_scenario(SCENARIO).n_steps
+    runs = {tr: (run_steps(tr, n_run), run_steps(tr, 10)) for tr in ("sil", "virtual")}
+    loops = {tr: exchange_steps(tr, steps) for tr in ("sil", "virtual")}
+    samples: dict[str, list[float]] = {}
+    try:
+        for tr in ("sil", "virtual"):  # warm-up: first extraction, imports
+            runs[tr][0]()
+        for _ in range(repeat):
+            for tr in ("sil", "virtual"):
+                long, short = runs[tr]
+                c0 = time.process_time()
+                wall = long()
+                c1 = time.process_time()
+                short()
+                c2 = time.process_time()
+                t0 = time.process_time()
+                loops[tr][0]()
+                t1 = time.process_time()
+                for key, value in (
+                    (f"{tr}_step_wall", wall / n_run),
+                    (f"{tr}_step_cpu", ((c1 - c0) - (c2 - c1)) / (n_run - 10)),
+                    (f"{tr}_exchange_cpu", (t1 - t0) / steps),
+                ):
+                    samples.setdefault(key, []).append(value)
+    finally:
+        for _, close in loops.values():
+            close()
+
+    def ratio(what: str) -> float:
+        pairs = zip(samples[f"virtual_{what}"], samples[f"sil_{what}"], strict=True)
+        return round(statistics.median(v / s for v, s in pairs), 3)
+
+    return {
+        "median_us_per_step": {k: round(statistics.median(v) * 1e6, 2) for k, v in samples.items()},
+        "virtual_vs_sil_median_pair": {
+            w: ratio(w) for w in ("step_wall", "step_cpu", "exchange_cpu")
+        },
+        "steps_per_run": n_run,
+        "exchange_steps": steps,
+        "repeat": repeat,
+    }
+
+
+# ---- report --------------------------------------------------------------------------------
 def machine() -> str:
     for line in Path("/proc/cpuinfo").read_text().splitlines():
         if line.startswith("model name"):
-            return f"{line.split(':', 1)[1].strip()}, {os.cpu_count()} cores"
+            return f"{line.split(':', 1)[1].strip()}, {os.cpu_count()} CPUs"
     return platform.machine()
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--steps", type=int, default=5000)
-    ap.add_argument("--quick", action="store_true", help="200 steps (a smoke run)")
+def load_average() -> str:
+    return " ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
+def write_json(path: Path, obj: object) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(json.dumps(obj, indent=2) + "\n")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def main(argv: list[str]) -> int:
+    if argv[:1] == ["--cg-child"]:
+        plan = [(k, int(n)) for k, n in (item.split(":") for item in argv[1].split(","))]
+        return cg_child(plan, argv[2])
+    ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    ap.add_argument("--steps", type=int, default=3000, help="exchange steps per wall sample")
+    ap.add_argument("--repeat", type=int, default=5, help="alternating wall-time pairs")
+    ap.add_argument("--no-callgrind", action="store_true", help="skip the instruction counts")
+    ap.add_argument("--quick", action="store_true", help="a smoke run: small sizes, seconds")
     ap.add_argument("--out", type=Path, default=None, help="also write the figures as JSON")
-    args = ap.parse_args()
-    steps = 200 if args.quick else args.steps
-    load0 = os.getloadavg()[0]
+    args = ap.parse_args(argv)
+    steps, repeat = (200, 1) if args.quick else (args.steps, args.repeat)
     results: dict[str, Any] = {
-        "command": "python bench/bench_can_virtual.py " + " ".join(sys.argv[1:]),
-        "date": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),
+        "command": " ".join(["python bench/bench_can_virtual.py", *argv]),
+        "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
         "machine": machine(),
         "python": platform.python_version(),
         "python_can": can.__version__,
-        "node": node_kind(),
+        "load_average_before": load_average(),
     }
-    results["floor"] = bench_floor(steps)
-    results["link"] = bench_link(steps)
-    if hasattr(ucan, "EcuNode"):  # the C node can also be driven without a thread
-        results["link_driven"] = bench_link(steps, threaded=False)
-    results["backend_virtual"] = bench_backend("virtual", steps)
-    results["backend_sil"] = bench_backend("sil", steps)
-    results["run_paper_spring"] = bench_runs(1 if args.quick else 3)
-    floor, link = results["floor"], results["link"]
-    virt, sil = results["backend_virtual"], results["backend_sil"]
-    results["ratios"] = {
-        "link_p50_vs_floor": link["p50_us"] / floor["p50_us"],
-        "link_p99_vs_floor": link["p99_us"] / floor["p99_us"],
-        "link_steps_per_s_floor_vs_link": floor["steps_per_s"] / link["steps_per_s"],
-        "virtual_per_step_vs_sil": sil["steps_per_s"] / virt["steps_per_s"],
-    }
-    if "link_driven" in results:
-        results["ratios"]["link_driven_p50_vs_floor"] = (
-            results["link_driven"]["p50_us"] / floor["p50_us"]
-        )
-    results["loadavg_1min"] = [round(load0, 2), round(os.getloadavg()[0], 2)]
+    if not args.no_callgrind:
+        results["callgrind"] = bench_callgrind(args.quick)
+    results["time"] = bench_time(steps, repeat)
+    results["load_average_after"] = load_average()
     text = json.dumps(results, indent=2)
     print(text)
     if args.out is not None:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=args.out.parent, prefix=f".{args.out.name}.")
-        with os.fdopen(fd, "w") as f:
-            f.write(text + "\n")
-        os.replace(tmp, args.out)
+        write_json(args.out, results)
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(sys.argv[1:]))

@@ -196,6 +196,32 @@ bool unstick_ecu_node_sim_time_mode(const unstick_ecu_node_t *node);
 uint64_t unstick_ecu_node_sim_time_us(const unstick_ecu_node_t *node);
 const unstick_params_t *unstick_ecu_node_params(const unstick_ecu_node_t *node);
 
+/* the generated codec (unstick_can.h) of the frames the plant side packs and unpacks: the
+   harness's hot path (unstick.can.wire); cantools stays the reference the tests compare with */
+struct unstick_can_impulse_cmd_t { float impulse; uint8_t ack_seq; uint8_t fire; ...; };
+struct unstick_can_sim_time_t { uint64_t time_us; ...; };
+struct unstick_can_plant_state_t { float position; uint8_t stuck; uint8_t seq; ...; };
+struct unstick_can_ecu_status_t {
+    uint8_t mode; uint8_t drop_reason; uint8_t last_error; uint8_t protocol_version;
+    uint16_t impulse_count; uint16_t rx_dropped; ...;
+};
+int unstick_can_impulse_cmd_pack(uint8_t *dst_p, const struct unstick_can_impulse_cmd_t *src_p,
+                                 size_t size);
+int unstick_can_impulse_cmd_unpack(struct unstick_can_impulse_cmd_t *dst_p, const uint8_t *src_p,
+                                   size_t size);
+int unstick_can_sim_time_pack(uint8_t *dst_p, const struct unstick_can_sim_time_t *src_p,
+                              size_t size);
+int unstick_can_sim_time_unpack(struct unstick_can_sim_time_t *dst_p, const uint8_t *src_p,
+                                size_t size);
+int unstick_can_plant_state_pack(uint8_t *dst_p, const struct unstick_can_plant_state_t *src_p,
+                                 size_t size);
+int unstick_can_plant_state_unpack(struct unstick_can_plant_state_t *dst_p, const uint8_t *src_p,
+                                   size_t size);
+int unstick_can_ecu_status_pack(uint8_t *dst_p, const struct unstick_can_ecu_status_t *src_p,
+                                size_t size);
+int unstick_can_ecu_status_unpack(struct unstick_can_ecu_status_t *dst_p, const uint8_t *src_p,
+                                  size_t size);
+
 /* binding only: 1 when built with UNSTICK_SANITIZE (ASan + UBSan) */
 int unstick_binding_sanitized(void);
 """

@@ -18,8 +18,11 @@ from dataclasses import dataclass
 import can
 
 from unstick.can import codec
-from unstick.can.codec import EcuStatus, ImpulseCommand, PlantState, SimTime
-from unstick.can.e2e import E2eReceiver, E2eSender, E2eStatus, time_implicit
+from unstick.can.codec import EcuStatus, ImpulseCommand
+from unstick.can.wire import PlantWire
+
+_CMD_ID = codec.IMPULSE_CMD_ID
+_STATUS_ID = codec.ECU_STATUS_ID
 
 
 class Outcome(enum.Enum):
@@ -46,6 +49,9 @@ class CommandResult:
         return 0.0
 
 
+_MISSED = CommandResult(Outcome.MISSED)
+
+
 @dataclass
 class LinkCounters:
     """What the plant side refused, dropped or missed."""
@@ -59,7 +65,11 @@ class LinkCounters:
 
 
 class PlantLink:
-    """Plant-side endpoint on ``bus``; ``max_impulse`` (N·s) is the actuator's own limit."""
+    """Plant-side endpoint on ``bus``; ``max_impulse`` (N·s) is the actuator's own limit.
+
+    Frames are packed, unpacked and E2E-protected in C (:class:`unstick.can.wire.PlantWire`,
+    the codec generated from the DBC and ``can_e2e.c``; tests/can/test_wire.py holds them to
+    cantools and :mod:`unstick.can.e2e`), sent as two reused python-can messages."""
 
     def __init__(self, bus: can.BusABC, max_impulse: float = math.inf) -> None:
         if not max_impulse > 0:
@@ -68,67 +78,61 @@ class PlantLink:
         self.max_impulse = float(max_impulse)
         self.counters = LinkCounters()
         self.last_status: EcuStatus | None = None
-        self._tx_time = E2eSender(codec.SIM_TIME_ID)
-        self._tx_state = E2eSender(codec.PLANT_STATE_ID)
-        self._state_implicit = b""  # time_implicit(TimeUs of the last SimTime sent), or none
-        self._rx_cmd = E2eReceiver(codec.IMPULSE_CMD_ID)
-        self._rx_status = E2eReceiver(codec.ECU_STATUS_ID)
-
-    def _send(self, frame_id: int, data: bytes) -> None:
-        self.bus.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
+        self._wire = PlantWire()
+        self._send = bus.send
 
     def send_sim_time(self, time_us: int) -> None:
         """Send SimTime(TimeUs = time_us): the ECU's clock in lock-step (before PlantState); the
         following PlantStates carry it as implicit E2E data."""
-        data = codec.encode_sim_time(SimTime(time_us), self._tx_time)
-        self._state_implicit = time_implicit(time_us)
-        self._send(codec.SIM_TIME_ID, data)
+        self._send(self._wire.pack_sim_time(time_us))
 
     def send_state(self, seq: int, position: float, stuck: bool) -> None:
         """Send PlantState(Seq = seq mod 128); position travels as float32; its CRC covers the
         TimeUs of the last :meth:`send_sim_time` (nothing before the first)."""
-        state = PlantState(float(position), bool(stuck), seq % codec.SEQ_MOD)
-        data = codec.encode_plant_state(state, self._tx_state, implicit=self._state_implicit)
-        self._send(codec.PLANT_STATE_ID, data)
+        self._send(self._wire.pack_state(seq, float(position), bool(stuck)))
 
     def handle(self, msg: can.Message, want: int) -> CommandResult | None:
         """Process one received frame; the result when it answers Seq ``want``, else None."""
         if msg.is_extended_id or msg.is_remote_frame or msg.is_error_frame:
             return None
-        data = bytes(msg.data)
-        if msg.arbitration_id == codec.ECU_STATUS_ID:
-            if self._rx_status.check(data) is E2eStatus.OK:
-                self.last_status = codec.decode_ecu_status(data)
+        can_id = msg.arbitration_id
+        if can_id == _CMD_ID:
+            wire = self._wire
+            data = bytes(msg.data)
+            if not wire.check_command(data):
+                self.counters.dropped += 1
+                return None
+            impulse, ack_seq, fire = wire.unpack_command(data)
+            if ack_seq != want:
+                self.counters.dropped += 1  # a late answer to an earlier step
+                return None
+            cmd = ImpulseCommand(impulse, ack_seq, fire)
+            if fire and not (math.isfinite(impulse) and abs(impulse) <= self.max_impulse):
+                self.counters.refused += 1
+                return CommandResult(Outcome.REFUSED, cmd)
+            return CommandResult(Outcome.OK, cmd)
+        if can_id == _STATUS_ID:
+            data = bytes(msg.data)
+            if self._wire.check_status(data):
+                self.last_status = self._wire.unpack_status(data)
             else:
                 self.counters.dropped += 1
-            return None
-        if msg.arbitration_id != codec.IMPULSE_CMD_ID:
-            return None
-        if self._rx_cmd.check(data) is not E2eStatus.OK:
-            self.counters.dropped += 1
-            return None
-        cmd = codec.decode_impulse_cmd(data)
-        if cmd.ack_seq != want:
-            self.counters.dropped += 1  # a late answer to an earlier step
-            return None
-        if cmd.fire and not (math.isfinite(cmd.impulse) and abs(cmd.impulse) <= self.max_impulse):
-            self.counters.refused += 1
-            return CommandResult(Outcome.REFUSED, cmd)
-        return CommandResult(Outcome.OK, cmd)
+        return None
 
     def receive_command(self, seq: int, timeout_s: float) -> CommandResult:
         """Wait up to ``timeout_s`` for the command answering ``seq`` (mod 128)."""
         want = seq % codec.SEQ_MOD
-        deadline = time.monotonic() + timeout_s
-        while (left := deadline - time.monotonic()) > 0:
-            msg = self.bus.recv(timeout=left)
+        recv, handle, clock = self.bus.recv, self.handle, time.monotonic
+        deadline = clock() + timeout_s
+        while (left := deadline - clock()) > 0:
+            msg = recv(timeout=left)
             if msg is None:
                 break
-            result = self.handle(msg, want)
+            result = handle(msg, want)
             if result is not None:
                 return result
         self.counters.missed += 1
-        return CommandResult(Outcome.MISSED)
+        return _MISSED
 
     def poll_status(self, timeout_s: float) -> EcuStatus | None:
         """Wait up to ``timeout_s`` for the next valid EcuStatus (other frames are discarded)."""

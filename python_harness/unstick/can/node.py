@@ -18,11 +18,14 @@ from __future__ import annotations
 import dataclasses
 import threading
 import time
+from collections.abc import Callable
 from types import TracebackType
 from typing import Any
 
 import can
+from can.interfaces.virtual import VirtualBus
 
+from unstick.can.wire import BusFrame, ReusedFrame
 from unstick.controller import ControllerParams
 from unstick.errors import UnstickError
 
@@ -72,12 +75,23 @@ class EcuNode:
     def rx(self, can_id: int, data: bytes, t_us: int, extended: bool = False) -> list[Frame]:
         """Handle one received frame (``t_us``: receive time stamp, µs, used only without
         SimTime). Extended or remote frames: pass them with ``extended`` / a flagged id."""
+        can_id = (can_id & 0x1FFFFFFF) | (_EFF_FLAG if extended else 0)
+        return self._frames(self.rx_raw(can_id, data, t_us))
+
+    def rx_raw(self, can_id: int, data: bytes | bytearray, t_us: int) -> int:
+        """:meth:`rx` for a host: ``can_id`` with the node's flags already set (extended,
+        remote); the answer stays in :attr:`out` (its count is returned, negative: failed)."""
         f = self._in
-        f.id = (can_id & 0x1FFFFFFF) | (_EFF_FLAG if extended else 0)
-        f.len = min(len(data), 8)
-        self._ffi.memmove(f.data, data[:8], f.len)
-        n = self._lib.unstick_ecu_node_rx(self._node, f, t_us & 0xFFFFFFFF, self._out)
-        return self._frames(n)
+        f.id = can_id
+        n = len(data)
+        f.len = n = 8 if n > 8 else n
+        self._ffi.memmove(f.data, data, n)
+        return self._lib.unstick_ecu_node_rx(self._node, f, t_us & 0xFFFFFFFF, self._out)
+
+    @property
+    def out(self) -> Any:
+        """The C node's output frames (``unstick_can_frame_t[UNSTICK_ECU_MAX_OUT]``)."""
+        return self._out
 
     def poll(self, now_us: int) -> list[Frame]:
         """The periodic EcuStatus when due (real-time mode only)."""
@@ -118,6 +132,10 @@ class EcuNode:
         return bool(self._lib.unstick_ecu_node_sim_time_mode(self._node))
 
 
+def _always() -> int:
+    return 1
+
+
 def _time_us(seconds: float) -> int:
     return round(seconds * 1e6) & 0xFFFFFFFF
 
@@ -138,6 +156,13 @@ class PythonEcuNode:
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self.error: BaseException | None = None
+        self._ffi = self.node._ffi
+        self._memmove = self._ffi.memmove
+        self._tx = ReusedFrame(0)  # the reused message of the node's 8-byte answers
+        # python-can's virtual bus tells whether a frame is queued without a receive (an empty
+        # receive raises and catches queue.Empty inside python-can: ~5x the cost of this check)
+        queue = bus.queue if isinstance(bus, VirtualBus) else None
+        self._pending: Callable[[], int] = queue.qsize if queue is not None else _always
 
     def __enter__(self) -> PythonEcuNode:
         self.start()
@@ -169,20 +194,39 @@ class PythonEcuNode:
         for can_id, data in frames:
             self.bus.send(can.Message(arbitration_id=can_id, data=data, is_extended_id=False))
 
+    def _send_out(self, n: int) -> None:
+        """Send the node's ``n`` output frames, an 8-byte one through the reused message."""
+        if n < 0:
+            raise EcuNodeError(f"the C node failed ({n})")
+        out, send = self.node.out, self.bus.send
+        for i in range(n):
+            o = out[i]
+            if o.len == 8:
+                tx = self._tx
+                tx.msg.arbitration_id = o.id
+                self._memmove(tx.buf, o.data, 8)
+                send(tx.msg)
+            else:
+                data = bytes(self._ffi.buffer(o.data, o.len))
+                send(BusFrame(arbitration_id=o.id, data=data, is_extended_id=False))
+
     def handle(self, msg: can.Message) -> None:
         """Pass one received frame to the node and send its answer."""
         if msg.is_error_frame:
             return
-        can_id = msg.arbitration_id | (_RTR_FLAG if msg.is_remote_frame else 0)
-        self._send(
-            self.node.rx(can_id, bytes(msg.data), _time_us(msg.timestamp), msg.is_extended_id)
-        )
+        can_id = msg.arbitration_id
+        if msg.is_extended_id:
+            can_id = (can_id & 0x1FFFFFFF) | _EFF_FLAG
+        if msg.is_remote_frame:
+            can_id |= _RTR_FLAG
+        self._send_out(self.node.rx_raw(can_id, msg.data, round(msg.timestamp * 1e6)))
 
     def pump(self) -> int:
         """Driven mode: answer every frame queued on the bus now; returns how many."""
         n = 0
-        while (msg := self.bus.recv(timeout=0.0)) is not None:
-            self.handle(msg)
+        recv, handle, pending = self.bus.recv, self.handle, self._pending
+        while pending() and (msg := recv(timeout=0.0)) is not None:
+            handle(msg)
             n += 1
         return n
 

@@ -1,0 +1,210 @@
+"""The link's hot path in C: frames packed, unpacked and E2E-protected by the codec generated from
+the DBC (``c_controller/can/generated``) and ``can_e2e.c``, through the cffi module
+``unstick._ecu_node`` -- the same C code the ECU runs. cantools (:mod:`unstick.can.codec`) and the
+Python E2E (:mod:`unstick.can.e2e`) stay the independent reference: tests/can/test_wire.py
+compares the two bit for bit.
+
+Frames travel as real python-can :class:`can.Message` objects. A sender keeps one
+:class:`TxFrame` per CAN id and rewrites its data in place (python-can's buses copy or serialise a
+frame when it is sent, never keep it); the message is a :class:`BusFrame`, whose deep copy --
+what python-can's ``virtual`` bus makes for every receiver -- is a plain :class:`can.Message`
+with every field copied, built without :func:`copy.deepcopy`'s generic machinery.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import cache
+from typing import Any
+
+import can
+
+from unstick.can import codec
+from unstick.can.codec import Choice, EcuStatus
+
+_FIELDS = (
+    "timestamp",
+    "arbitration_id",
+    "is_extended_id",
+    "is_remote_frame",
+    "is_error_frame",
+    "channel",
+    "dlc",
+    "is_fd",
+    "is_rx",
+    "bitrate_switch",
+    "error_state_indicator",
+)
+_new_message = can.Message.__new__
+
+
+class BusFrame(can.Message):
+    """A :class:`can.Message` whose deep copy is a plain :class:`can.Message` with the same
+    fields and its own copy of the data (python-can's ``Message.__deepcopy__`` does the same
+    through :func:`copy.deepcopy`, at about ten times the cost)."""
+
+    __slots__ = ()
+
+    def __deepcopy__(self, memo: dict[int, Any] | None) -> can.Message:
+        c = _new_message(can.Message)
+        c.timestamp = self.timestamp
+        c.arbitration_id = self.arbitration_id
+        c.is_extended_id = self.is_extended_id
+        c.is_remote_frame = self.is_remote_frame
+        c.is_error_frame = self.is_error_frame
+        c.channel = self.channel  # a str, an int or None: immutable
+        c.dlc = self.dlc
+        c.data = bytearray(self.data)
+        c.is_fd = self.is_fd
+        c.is_rx = self.is_rx
+        c.bitrate_switch = self.bitrate_switch
+        c.error_state_indicator = self.error_state_indicator
+        return c
+
+
+def _check_message_fields() -> None:
+    """BusFrame copies the fields python-can 4.x defines; a Message with more would lose some."""
+    known = {"__weakref__", "data", *_FIELDS}
+    if set(can.Message.__slots__) != known:
+        raise ImportError(
+            f"python-can {can.__version__}: can.Message has fields "
+            f"{sorted(set(can.Message.__slots__) - known)} unknown to unstick.can.wire.BusFrame"
+        )
+
+
+_check_message_fields()
+
+
+def _lib() -> tuple[Any, Any]:
+    from unstick._ecu_node import ffi, lib
+
+    return ffi, lib
+
+
+class ReusedFrame:
+    """A reusable outgoing 8-byte frame: ``msg`` (a :class:`BusFrame`) and ``buf``, the C view
+    of its data, which the C code writes in place."""
+
+    __slots__ = ("buf", "msg")
+
+    def __init__(self, can_id: int) -> None:
+        ffi, _ = _lib()
+        self.msg = BusFrame(arbitration_id=can_id, data=bytearray(8), is_extended_id=False)
+        self.buf = ffi.from_buffer("uint8_t[]", self.msg.data)  # pins the bytearray's size
+
+
+class TxFrame(ReusedFrame):
+    """One sender's reusable frame of one CAN id, with its E2E counter ``tx`` (C
+    ``unstick_e2e_tx_t``)."""
+
+    __slots__ = ("tx",)
+
+    def __init__(self, can_id: int) -> None:
+        super().__init__(can_id)
+        ffi, lib = _lib()
+        self.tx = ffi.new("unstick_e2e_tx_t *")
+        lib.unstick_e2e_tx_init(self.tx)
+
+    @property
+    def counter(self) -> int:
+        """The E2E counter the next frame gets."""
+        return int(self.tx.counter)
+
+
+class PlantWire:
+    """The plant side's frames in C: SimTime and PlantState out (E2E-protected, the PlantState's
+    CRC over the TimeUs of the last SimTime as implicit data, docs/spec.md §5), ImpulseCmd and
+    EcuStatus in (E2E-checked with the receiver rule of :mod:`unstick.can.e2e`, unpacked)."""
+
+    def __init__(self) -> None:
+        ffi, lib = _lib()
+        self._ffi, self._lib = ffi, lib
+        self.sim_time = TxFrame(codec.SIM_TIME_ID)
+        self.state = TxFrame(codec.PLANT_STATE_ID)
+        self._st = ffi.new("struct unstick_can_sim_time_t *")
+        self._ps = ffi.new("struct unstick_can_plant_state_t *")
+        self._cmd = ffi.new("struct unstick_can_impulse_cmd_t *")
+        self._status = ffi.new("struct unstick_can_ecu_status_t *")
+        self._rx_cmd = ffi.new("unstick_e2e_rx_t *")
+        self._rx_status = ffi.new("unstick_e2e_rx_t *")
+        lib.unstick_e2e_rx_init(self._rx_cmd)
+        lib.unstick_e2e_rx_init(self._rx_status)
+        # the implicit data of the PlantState: SimTime.TimeUs is the SimTime frame's bytes 3..7
+        # (40 bits little-endian), i.e. unstick_e2e_time_implicit() of it; none before the first
+        self._implicit = ffi.new("uint8_t[]", lib.UNSTICK_E2E_TIME_IMPLICIT_LEN)
+        self._implicit_len = 0
+        self._ok = lib.UNSTICK_E2E_OK
+
+    def pack_sim_time(self, time_us: int) -> can.Message:
+        """SimTime(TimeUs = time_us) protected with the next counter; later PlantStates carry
+        its TimeUs as implicit data. ValueError outside 0..2^40 - 1."""
+        if not 0 <= time_us <= codec.TIME_US_MAX:
+            raise ValueError(f"SimTime {time_us} µs out of 0..{codec.TIME_US_MAX}")
+        lib, f = self._lib, self.sim_time
+        self._st.time_us = time_us
+        lib.unstick_can_sim_time_pack(f.buf, self._st, 8)
+        lib.unstick_e2e_protect_next(f.tx, codec.SIM_TIME_ID, f.buf, self._ffi.NULL, 0)
+        lib.unstick_e2e_time_implicit(time_us, self._implicit)
+        self._implicit_len = lib.UNSTICK_E2E_TIME_IMPLICIT_LEN
+        return f.msg
+
+    def pack_state(self, seq: int, position: float, stuck: bool) -> can.Message:
+        """PlantState(Seq = seq mod 128); position as float32 (IEEE rounding to nearest,
+        overflow to ±inf, as ``struct.pack('<f')`` where it does not raise)."""
+        lib, f, ps = self._lib, self.state, self._ps
+        if not abs(position) < _F32_TO_INF and position == position:
+            # rounds to ±inf in IEEE float32 (C's conversion of it would be undefined)
+            position = math.copysign(math.inf, position)
+        ps.position = position
+        ps.stuck = 1 if stuck else 0
+        ps.seq = seq % codec.SEQ_MOD
+        lib.unstick_can_plant_state_pack(f.buf, ps, 8)
+        lib.unstick_e2e_protect_next(
+            f.tx, codec.PLANT_STATE_ID, f.buf, self._implicit, self._implicit_len
+        )
+        return f.msg
+
+    def check_command(self, data: bytes) -> bool:
+        """E2E check of an ImpulseCmd frame's data (the receiver's state advances as
+        :class:`unstick.can.e2e.E2eReceiver`'s); True: accepted."""
+        rc = self._lib.unstick_e2e_check(
+            self._rx_cmd, codec.IMPULSE_CMD_ID, data, len(data), self._ffi.NULL, 0
+        )
+        return rc == self._ok
+
+    def unpack_command(self, data: bytes) -> tuple[float, int, bool]:
+        """(impulse as a double of the float32 on the wire, AckSeq, Fire) of an accepted
+        8-byte ImpulseCmd."""
+        cmd = self._cmd
+        self._lib.unstick_can_impulse_cmd_unpack(cmd, data, 8)
+        return cmd.impulse, cmd.ack_seq, bool(cmd.fire)
+
+    def check_status(self, data: bytes) -> bool:
+        """E2E check of an EcuStatus frame's data; True: accepted."""
+        rc = self._lib.unstick_e2e_check(
+            self._rx_status, codec.ECU_STATUS_ID, data, len(data), self._ffi.NULL, 0
+        )
+        return rc == self._ok
+
+    def unpack_status(self, data: bytes) -> EcuStatus:
+        """An accepted 8-byte EcuStatus, decoded totally (unnamed values keep their number)."""
+        s = self._status
+        self._lib.unstick_can_ecu_status_unpack(s, data, 8)
+        return EcuStatus(
+            mode=_choice("Mode", s.mode),
+            drop_reason=_choice("DropReason", s.drop_reason),
+            last_error=_choice("LastError", s.last_error),
+            protocol_version=int(s.protocol_version),
+            impulse_count=int(s.impulse_count),
+            rx_dropped=int(s.rx_dropped),
+        )
+
+
+#: the least double that rounds to +inf in float32: FLT_MAX + half an ulp (2^128 - 2^103)
+_F32_TO_INF = 2.0**128 - 2.0**103
+
+
+@cache
+def _choice(signal: str, value: int) -> Choice:
+    """EcuStatus.<signal> = value with the DBC's name for it, or none (total)."""
+    return codec.decode_choice("EcuStatus", signal, value)
