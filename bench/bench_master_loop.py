@@ -94,10 +94,9 @@ def _fmu2(sc: Any) -> tuple[Any, dict[str, int]]:
 
 
 def _controller(sc: Any) -> tuple[Any, Any, Any, Any]:
+    import unstick._controller_double as mod
     from unstick._controller_double import ffi, lib
     from unstick.controller import _c_params
-
-    import unstick._controller_double as mod
 
     cparams = _c_params(mod, sc.controller_params())
     state = ffi.new("unstick_state_t *")

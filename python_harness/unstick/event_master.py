@@ -16,7 +16,7 @@ a few dozen doSteps (docs/performance.md).
 
 from __future__ import annotations
 
-from unstick.backends import Backend
+from unstick.backends import NO_IMPULSE, Backend
 from unstick.errors import UserError
 from unstick.master import LOCKSTEP_TIMEOUT_S, Pacer, Progress, SilenceWatch, plant_error_message
 from unstick.plant import Plant, PlantError
@@ -49,9 +49,10 @@ def cosimulate_events(
             start_time=0.0,
         ) as plant:
             plant.set_inputs(u=scenario.u, w=scenario.w)
-            o = plant.outputs()
-            rec.sample(0, o.x, o.v, o.stuck, o.mode)
+            x, v, stuck, mode, stick_events = plant.sample()
+            rec.sample(0, x, v, stuck, mode)
             pacer = Pacer(h, False, timeout_s)
+            step, sample_plant, exchange = plant.step, plant.sample, backend.exchange
             pending, seq, n, t = 0.0, 0, 1, 0.0
             while n <= n_steps:
                 if pending != 0.0:
@@ -59,30 +60,32 @@ def cosimulate_events(
                     rec.add_impulse(n, pending)
                     pending = 0.0
                 t_n = n * h
-                reached, early = plant.do_step(t, t_n - t)
+                early = step(t, t_n - t)
                 do_steps += 1
-                o = plant.outputs()
-                rec.stick_events = int(o.stick_events)
+                x, v, stuck, mode, stick_events = sample_plant()
                 if early:
-                    t = reached
-                    rec.sample_at(t, o.x, o.v, o.stuck, o.mode)
-                    if not o.stuck:
+                    t = plant.time
+                    rec.sample_at(t, x, v, stuck, mode)
+                    if not stuck:
                         continue  # breakaway, reversal, crossing x0: recorded, not offered
                 else:
                     t = t_n
-                    rec.sample(n, o.x, o.v, o.stuck, o.mode)
+                    rec.sample(n, x, v, stuck, mode)
                     if progress is not None:
                         progress(n, n_steps)
                     n += 1
                 seq += 1
-                ans = backend.exchange(seq, t, o.x, o.stuck, timeout_s)
-                if ans.missed:
-                    rec.missed += 1
-                    silence.missed(pacer.elapsed())
-                    continue
-                silence.heard()
-                rec.answer(ans)
-                pending = ans.impulse
+                ans = exchange(seq, t, x, stuck, timeout_s)
+                if ans is not NO_IMPULSE:
+                    if ans.missed:
+                        rec.missed += 1
+                        silence.missed(pacer.elapsed())
+                        continue
+                    rec.answer(ans)
+                    pending = ans.impulse
+                if not silence.answered:
+                    silence.heard()
+            rec.stick_events = stick_events
             wall = pacer.elapsed()
             silence.finish(n_steps, rec.missed)
     except PlantError as exc:

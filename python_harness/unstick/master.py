@@ -24,7 +24,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from unstick.backends import Backend, make_backend, parse_transport
+from unstick.backends import NO_IMPULSE, Backend, make_backend, parse_transport
 from unstick.errors import UserError, shorten
 from unstick.plant import Plant, PlantError
 from unstick.recorder import Recorder, RowSink
@@ -136,6 +136,7 @@ class SilenceWatch:
             )
 
     def heard(self) -> None:
+        """An answer arrived (once is enough: a controller that answered is never silent)."""
         self.answered, self.run = True, 0
 
     def finish(self, n_steps: int, missed: int) -> None:
@@ -165,29 +166,34 @@ def cosimulate(
             parameters=scenario.plant_parameters(), start_time=0.0, fmi_version=fmi_version
         ) as plant:
             plant.set_inputs(u=scenario.u, w=scenario.w)
-            o = plant.outputs()
-            rec.sample(0, o.x, o.v, o.stuck, o.mode)
+            x, v, stuck, mode, stick_events = plant.sample()
+            rec.sample(0, x, v, stuck, mode)
             pending = 0.0
             pacer = Pacer(h, realtime, timeout_s)
+            # the hot path: bound methods, one row per step, nothing built for an answer without
+            # news (NO_IMPULSE); Pacer only paces real time
+            step_sample, sample, exchange = plant.step_sample, rec.sample, backend.exchange
+            wait = pacer.answer_wait if realtime else None
             for n in range(1, n_steps + 1):
                 if pending != 0.0:
                     plant.apply_impulse(pending)
                     rec.add_impulse(n, pending)
                     pending = 0.0
-                plant.do_step((n - 1) * h, h)
-                o = plant.outputs()
-                rec.sample(n, o.x, o.v, o.stuck, o.mode)
-                rec.stick_events = int(o.stick_events)
-                ans = backend.exchange(n, n * h, o.x, o.stuck, pacer.answer_wait(n))
+                x, v, stuck, mode, stick_events = step_sample((n - 1) * h, h)
+                sample(n, x, v, stuck, mode)
+                ans = exchange(n, n * h, x, stuck, timeout_s if wait is None else wait(n))
                 if progress is not None:
                     progress(n, n_steps)
-                if ans.missed:
-                    rec.missed += 1
-                    silence.missed(pacer.elapsed())
-                    continue
-                silence.heard()
-                rec.answer(ans)
-                pending = ans.impulse
+                if ans is not NO_IMPULSE:
+                    if ans.missed:
+                        rec.missed += 1
+                        silence.missed(pacer.elapsed())
+                        continue
+                    rec.answer(ans)
+                    pending = ans.impulse
+                if not silence.answered:
+                    silence.heard()
+            rec.stick_events = stick_events
             wall = pacer.elapsed()
             silence.finish(n_steps, rec.missed)
     except PlantError as exc:

@@ -450,12 +450,13 @@ class Plant:
         Returns the time reached: ``t + h``, or with ``early_return`` the time of the first
         friction mode switch inside the step (``early=True``; the plant is then in Event Mode
         at that instant until the next step)."""
-        if self._step(t, h):
+        if self.step(t, h):
             return StepResult(self.time, True)
         return StepResult(self.time, False)
 
-    def _step(self, t: float, h: float) -> bool:
-        """fmiXDoStep through the hot path; True when it returned early (FMI 3.0)."""
+    def step(self, t: float, h: float) -> bool:
+        """:meth:`do_step` without the :class:`StepResult`: True when the step returned early
+        (FMI 3.0 with ``early_return``); :attr:`time` is the time reached."""
         c = self._instance("doStep")
         t, h = float(t), float(h)
         pending = self._pending
@@ -527,7 +528,7 @@ class Plant:
 
     def step_sample(self, t: float, h: float) -> Sample:
         """:meth:`do_step` from ``t`` by ``h``, then :meth:`sample`: the master's step."""
-        self._step(t, h)
+        self.step(t, h)
         return self.sample()
 
     def apply_impulse(self, p: float) -> None:
