@@ -527,9 +527,40 @@ class Plant:
         return real[0], real[1], stuck[0] != 0, ints[0], ints[2]
 
     def step_sample(self, t: float, h: float) -> Sample:
-        """:meth:`do_step` from ``t`` by ``h``, then :meth:`sample`: the master's step."""
-        self.step(t, h)
-        return self.sample()
+        """:meth:`step` from ``t`` by ``h`` (floats), then :meth:`sample`: the master's step.
+
+        With FMI 2.0 the four calls are made here in one frame (the same calls, statuses and
+        errors as :meth:`step` and :meth:`sample`); FMI 3.0 goes through the two."""
+        c = self._c
+        if c is None or self.fmi_version >= 3:
+            self.step(t, h)
+            return self.sample()
+        pending = self._pending
+        if pending:
+            pending.clear()
+        status = self._c_do_step(c, t, h, 1)
+        if status > _WARNING:
+            raise self._failed("doStep", "doStep", status)
+        self.time = t + h
+        if pending:
+            pending.clear()
+        real = self._real_val
+        status = self._c_get_real(c, self._real_vr, 4, real)
+        if status > _WARNING:
+            raise self._failed("getReal", "getReal", status)
+        if pending:
+            pending.clear()
+        ints = self._int_val
+        status = self._c_get_int(c, self._int_vr, 3, ints)
+        if status > _WARNING:
+            raise self._failed("getInteger", "getInteger", status)
+        if pending:
+            pending.clear()
+        stuck = self._bool_val
+        status = self._c_get_bool(c, self._bool_vr, 1, stuck)
+        if status > _WARNING:
+            raise self._failed("getBoolean", "getBoolean", status)
+        return real[0], real[1], stuck[0] != 0, ints[0], ints[2]
 
     def apply_impulse(self, p: float) -> None:
         """Deliver momentum ``p`` (N·s) at the start of the next doStep (increments impulse_seq)."""
