@@ -6,6 +6,7 @@ Two archives from one model source: ``FrictionOscillator.fmu`` (FMI 2.0 Co-Simul
 
 from __future__ import annotations
 
+import functools
 from importlib.resources import files
 from pathlib import Path
 
@@ -17,6 +18,11 @@ FMU_NAME = FMU_NAMES[2]
 FMI_VERSIONS: tuple[int, ...] = tuple(sorted(FMU_NAMES))
 
 
+@functools.cache
+def _package_dir() -> Path:
+    return Path(str(files("unstick")))
+
+
 def fmu_path(fmi_version: int = 2) -> Path:
     """Path of the installed FMU for ``fmi_version`` (2 or 3).
 
@@ -26,7 +32,7 @@ def fmu_path(fmi_version: int = 2) -> Path:
         name = FMU_NAMES[fmi_version]
     except KeyError:
         raise ValueError(f"no FrictionOscillator FMU for FMI version {fmi_version!r}") from None
-    path = Path(str(files("unstick") / name))
+    path = _package_dir() / name
     if not path.is_file():
         raise FileNotFoundError(f"{name} is not installed at {path}; reinstall unstick")
     return path

@@ -42,6 +42,7 @@ import hashlib
 import shutil
 import struct
 import tempfile
+import weakref
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -119,30 +120,57 @@ Sample = tuple[float, float, bool, int, int]
 
 # -- per-process cache of extracted FMUs (issue 10 §5) --------------------------------------------
 
-_EXTRACTED: dict[str, tuple[ModelDescription, str]] = {}
+
+class _Extracted(NamedTuple):
+    """One FMU archive, extracted and parsed once per process."""
+
+    md: ModelDescription
+    unzipdir: str
+    variables: dict[str, Any]  # name -> fmpy ScalarVariable
+    vr: dict[str, int]  # name -> value reference
+
+
+_EXTRACTED: dict[str, _Extracted] = {}
+#: The archive's SHA-256 by (path, device, inode, size, mtime in ns): an unchanged file is
+#: hashed once per process (a replaced or rewritten one has another key and is hashed again).
+_DIGESTS: dict[tuple[str, int, int, int, int], str] = {}
 #: fmpy slaves whose instance was freed, library still loaded, by extraction directory: fmpy's
 #: constructor (dlopen and binding 75 functions through inspect) is 90 % of a Plant's cost
 _IDLE: dict[str, list[Any]] = {}
+#: The hot path's typed ctypes functions per fmpy slave (reused with the slave).
+_HOT_FUNCS: weakref.WeakKeyDictionary[Any, dict[str, Any]] = weakref.WeakKeyDictionary()
 
 
 def _cleanup_extracted() -> None:
-    for _md, unzipdir in _EXTRACTED.values():
-        shutil.rmtree(unzipdir, ignore_errors=True)
+    for hit in _EXTRACTED.values():
+        shutil.rmtree(hit.unzipdir, ignore_errors=True)
     _EXTRACTED.clear()
+    _DIGESTS.clear()
     _IDLE.clear()
 
 
 atexit.register(_cleanup_extracted)
 
 
-def _extracted(path: Path) -> tuple[ModelDescription, str]:
+def _digest(path: Path) -> str:
+    st = path.stat()
+    key = (str(path), st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns)
+    digest = _DIGESTS.get(key)
+    if digest is None:
+        digest = _DIGESTS[key] = hashlib.sha256(path.read_bytes()).hexdigest()
+    return digest
+
+
+def _extracted(path: Path) -> _Extracted:
     """The parsed model description and the extraction directory of the FMU at ``path``."""
-    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    digest = _digest(path)
     hit = _EXTRACTED.get(digest)
-    if hit is None or not Path(hit[1]).is_dir():
+    if hit is None or not Path(hit.unzipdir).is_dir():
         md = read_model_description(str(path))
         unzipdir = extract(str(path), unzipdir=tempfile.mkdtemp(prefix="unstick-fmu-"))
-        hit = (md, unzipdir)
+        variables = {v.name: v for v in md.modelVariables}
+        vr = {name: v.valueReference for name, v in variables.items()}
+        hit = _Extracted(md, unzipdir, variables, vr)
         _EXTRACTED[digest] = hit
     return hit
 
@@ -239,7 +267,8 @@ class Plant:
         self._c: int | None = None  # the FMU instance (fmiXComponent) while open
         self._initialized = False  # fmiXTerminate is allowed only after initialization
         self._event_mode = False  # FMI 3.0: in Event Mode (left at the next doStep)
-        self._md, self._unzipdir = _extracted(self._path)
+        extracted = _extracted(self._path)
+        self._md, self._unzipdir = extracted.md, extracted.unzipdir
         self.fmi_version = int(self._md.fmiVersion.split(".")[0])
         if fmi_version is not None and fmi_version != self.fmi_version:
             raise PlantError(
@@ -249,8 +278,8 @@ class Plant:
         if early_return and self.fmi_version < 3:
             raise PlantError("early return needs the FMI 3.0 FMU (fmi_version=3)", [])
         self.early_return = early_return
-        self._vars = {v.name: v for v in self._md.modelVariables}
-        self._vr: dict[str, int] = {name: v.valueReference for name, v in self._vars.items()}
+        self._vars = extracted.variables  # shared by the Plants of this FMU: read only
+        self._vr: dict[str, int] = extracted.vr
         self._parameters: dict[str, float] = {}
         self._start_time = float(start_time)
         self._seq = 0
@@ -301,9 +330,13 @@ class Plant:
             self._get_real, self._set_real = f.getReal, f.setReal
             self._get_int, self._set_int = f.getInteger, f.setInteger
             self._get_bool = f.getBoolean
-        names = _HOT_NAMES[3 if v3 else 2]
-        # fresh function objects (dll[name], not fmpy's shared dll.name) with their own types
-        self._hot = {key: _typed(f.dll[cname], key, v3) for key, cname in names.items()}
+        hot = _HOT_FUNCS.get(f)
+        if hot is None:
+            # own function objects (dll[name], not fmpy's shared dll.name) with their own types
+            names = _HOT_NAMES[3 if v3 else 2]
+            hot = {key: _typed(f.dll[cname], key, v3) for key, cname in names.items()}
+            _HOT_FUNCS[f] = hot
+        self._hot = hot
         vr_t = ctypes.c_uint
         int_t = ctypes.c_int32 if v3 else ctypes.c_int
         bool_t = ctypes.c_bool if v3 else ctypes.c_int
