@@ -26,9 +26,12 @@ from typing import TYPE_CHECKING, Any, NoReturn
 from unstick import __version__
 from unstick.errors import UnstickError, UserError, shorten
 from unstick.fmu import describe as describe_fmus
+from unstick.outputs import ROW_FORMATS as FORMATS
 
 if TYPE_CHECKING:
+    from unstick.progress import ProgressBar
     from unstick.result import RunResult
+    from unstick.scenario import Scenario
 
 EXIT_INTERNAL_ERROR = 1
 EXIT_USER_ERROR = 2
@@ -116,13 +119,13 @@ def _cmd_scenarios(_args: argparse.Namespace) -> int:
 def _run_many(
     names: Sequence[str], args: argparse.Namespace, transport: str, sets: Sequence[str] = ()
 ) -> list[RunResult]:
-    """Run scenarios one after another, writing each one's CSV/PNG (and CAN log). Everything
-    is checked — scenarios, transport, the output directory — before the first step."""
+    """Run scenarios one after another, each one's rows streamed to its CSV (or Parquet) as
+    they are produced, then its PNG (and CAN log). Everything is checked — scenarios,
+    transport, the output directory — before the first step."""
     from unstick.backends import parse_transport
-    from unstick.master import run_scenario
     from unstick.progress import ProgressBar, default_enabled
-    from unstick.report import can_log_path, write_run_files
     from unstick.scenario import load_scenario
+    from unstick.stream import rows_path
 
     tr = parse_transport(transport)
     if getattr(args, "firmware", None):  # pil's hook (unstick.backends.pil.FIRMWARE_ENV)
@@ -136,25 +139,53 @@ def _run_many(
     for sc in scenarios:
         sc.controller_params()  # a bad controller value fails here, before any run
     out: Path = args.out_dir
+    fmt: str = getattr(args, "format", "csv")
+    rows_path(out, "x", fmt)  # a bad --format fails here
     show = default_enabled() if args.progress is None else args.progress
     results = []
     for sc in scenarios:
         bar = ProgressBar(f"{shorten(sc.name, 24)} [{tr}]", show)
         try:
-            result = run_scenario(
-                sc,
-                str(tr),
-                realtime=args.realtime,
-                can_log=can_log_path(out, sc.name) if tr.uses_can else None,
-                progress=bar,
-                fmi=getattr(args, "fmi", 2),
-                sample_only=getattr(args, "sample_only", False),
-            )
+            result = _run_streamed(sc, str(tr), args, rows_path(out, sc.name, fmt), bar)
         finally:
             bar.close()
-        write_run_files(result, out, plot=args.plot)
+        if args.plot:
+            from unstick.report import write_plot
+
+            write_plot(result, out)
         results.append(result)
     return results
+
+
+def _run_streamed(
+    sc: Scenario, transport: str, args: argparse.Namespace, path: Path, bar: ProgressBar
+) -> RunResult:
+    """One run, its rows streamed atomically to ``path`` (removed if the run fails or is
+    interrupted); the result keeps the summary and, with a plot, its envelope."""
+    from unstick.backends import parse_transport
+    from unstick.master import run_scenario
+    from unstick.report import can_log_path
+    from unstick.stream import open_run_sink
+
+    envelope = None
+    if args.plot:
+        from unstick.plots import new_envelope
+
+        envelope = new_envelope(sc)
+    uses_can = parse_transport(transport).uses_can
+    with open_run_sink(path, getattr(args, "format", "csv"), envelope) as sink:
+        result = run_scenario(
+            sc,
+            transport,
+            realtime=args.realtime,
+            can_log=can_log_path(args.out_dir, sc.name) if uses_can else None,
+            progress=bar,
+            fmi=getattr(args, "fmi", 2),
+            sample_only=getattr(args, "sample_only", False),
+            sink=sink,
+        )
+        result.envelope = sink.envelope_rows()
+    return result
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -163,7 +194,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     (result,) = _run_many([args.scenario], args, args.transport, args.set)
     path = write_summary(args.out_dir, result.summary())
     print(table([result]))
-    files = ".csv, .png" if args.plot else ".csv"
+    suffix = FORMATS[args.format]
+    files = f"{suffix}, .png" if args.plot else suffix
     print(f"wrote {args.out_dir / result.scenario.name}{files} and {path}")
     return 0
 
@@ -175,7 +207,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     results = _run_many(PAPER_SCENARIOS, args, args.transport)
     path = write_summary(args.out_dir, [r.summary() for r in results])
     print(table(results))
-    print(f"wrote {len(results)} scenarios (CSV, PNG) and {path}")
+    kinds = args.format.upper() + (", PNG" if args.plot else "")
+    print(f"wrote {len(results)} scenarios ({kinds}) and {path}")
     return 0
 
 
@@ -225,7 +258,14 @@ def _add_output_options(p: argparse.ArgumentParser, default_out: str = "out") ->
         "--no-plot",
         dest="plot",
         action="store_false",
-        help="write no PNG (the CSV and summary.json only)",
+        help="write no PNG (the rows file and summary.json only; matplotlib is not imported)",
+    )
+    p.add_argument(
+        "--format",
+        choices=tuple(FORMATS),
+        default="csv",
+        help="rows file: csv (default, DIR/<scenario>.csv) or parquet (DIR/<scenario>.parquet, "
+        "pyarrow); rows are streamed to it as they are produced",
     )
     p.add_argument(
         "--fmi",
@@ -259,7 +299,8 @@ def _files_epilog() -> str:
 
     return (
         f"Files: DIR/<scenario>.csv (columns {', '.join(COLUMNS)}; a row's impulse was "
-        "delivered at the start of its step), DIR/<scenario>.png, DIR/summary.json, and "
+        "delivered at the start of its step; DIR/<scenario>.parquet with --format parquet), "
+        "DIR/<scenario>.png (unless --no-plot), DIR/summary.json, and "
         "DIR/<scenario>.can.log (candump format) when a CAN transport ran. DIR is checked "
         "writable before the run; one run at a time writes into it."
     )

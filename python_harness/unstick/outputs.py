@@ -28,6 +28,8 @@ def _current_umask() -> int:
 
 _UMASK = _current_umask()
 
+#: Formats of a run's rows file (``--format``) and their suffixes.
+ROW_FORMATS: dict[str, str] = {"csv": ".csv", "parquet": ".parquet"}
 #: Name of the lock file :func:`lock_directory` keeps in a directory while a run writes there.
 LOCK_NAME = ".unstick.lock"
 

@@ -1,26 +1,58 @@
 """The figure of one run, in the manner of the paper's Figs. 5-8: position and velocity over
-time, the phase portrait with the velocity jumps dotted, and the impulses."""
+time, the phase portrait with the velocity jumps dotted, and the impulses.
+
+It draws the run's envelope (:mod:`unstick.envelope`): at most a few rows per pixel column of
+the figure plus every event sample, so drawing costs the figure's pixels, not the run's rows.
+matplotlib is imported only here, when a figure is drawn (``--no-plot`` never imports it).
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 
+from unstick.envelope import EnvelopeAccumulator, envelope_of
 from unstick.errors import shorten
 from unstick.outputs import atomic_path
-from unstick.result import RunResult
+from unstick.result import Columns, RunResult
+from unstick.scenario import Scenario
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+else:
+    Axes = Any
 
 #: Longest scenario name and description in the figure's title (text costs rendering time).
 TITLE_LIMIT = 120
+#: The figure: size in inches and resolution.
+FIG_SIZE = (11.0, 7.5)
+DPI = 110
+#: Pixel columns of the figure: the envelope's resolution in time.
+PIXEL_COLUMNS = round(FIG_SIZE[0] * DPI)
+
+
+def time_span(scenario: Scenario) -> float:
+    """The time axis of a run's figure: 0 .. N·h."""
+    return scenario.n_steps * scenario.step
+
+
+def new_envelope(scenario: Scenario) -> EnvelopeAccumulator:
+    """The envelope a streamed run of ``scenario`` gathers for its figure."""
+    return EnvelopeAccumulator(time_span(scenario), PIXEL_COLUMNS)
+
+
+def plot_rows(result: RunResult) -> Columns:
+    """The rows the figure draws: the streamed run's envelope, or that of the rows in memory."""
+    if result.envelope is not None:
+        return result.envelope
+    cols = result.columns()
+    return envelope_of(cols, time_span(result.scenario), PIXEL_COLUMNS)
 
 
 def _segments(
-    result: RunResult,
+    rows: Columns, m: float
 ) -> tuple[
     list[tuple[np.ndarray, np.ndarray, np.ndarray]], list[tuple[float, float, float, float]]
 ]:
@@ -28,16 +60,15 @@ def _segments(
 
     The impulse of row n is delivered at t_{n-1}: the velocity jumps there from v_{n-1} to
     v_{n-1} + p/m and the motion of step n continues from the jumped value."""
-    m = result.scenario.plant_value("m")
-    t, x, v = result.time, result.x, result.v
-    jumps_idx = np.nonzero(result.impulse)[0]
+    t, x, v, impulse = rows["time"], rows["x"], rows["v"], rows["impulse"]
+    jumps_idx = np.nonzero(impulse)[0]
     pieces = []
     jumps = []
     start, start_v = 0, v[0]
     for n in jumps_idx:
         j = n - 1
         pieces.append((t[start : j + 1], x[start : j + 1], np.r_[start_v, v[start + 1 : j + 1]]))
-        v_after = v[j] + result.impulse[n] / m
+        v_after = v[j] + impulse[n] / m
         jumps.append((float(t[j]), float(x[j]), float(v[j]), float(v_after)))
         start, start_v = j, v_after
     pieces.append((t[start:], x[start:], np.r_[start_v, v[start + 1 :]]))
@@ -45,7 +76,7 @@ def _segments(
 
 
 def _emptiest_corner(
-    ax: plt.Axes, pieces: list[tuple[np.ndarray, np.ndarray, np.ndarray]]
+    ax: Axes, pieces: list[tuple[np.ndarray, np.ndarray, np.ndarray]]
 ) -> tuple[float, ...]:
     """Inset bounds (axes fraction) in the corner the trajectory crosses least."""
     ax.relim()
@@ -66,7 +97,7 @@ def _emptiest_corner(
 
 
 def _zoom(
-    ax: plt.Axes,
+    ax: Axes,
     pieces: list[tuple[np.ndarray, np.ndarray, np.ndarray]],
     jumps: list[tuple[float, float, float, float]],
     r: float,
@@ -96,9 +127,15 @@ def _plain(text: str) -> str:
 
 def render(result: RunResult, path: Path) -> None:
     """Write the run's figure to ``path`` as PNG, atomically."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
     sc = result.scenario
-    pieces, jumps = _segments(result)
-    fig, axes = plt.subplots(2, 2, figsize=(11, 7.5), layout="constrained")
+    rows = plot_rows(result)
+    pieces, jumps = _segments(rows, sc.plant_value("m"))
+    fig = Figure(figsize=FIG_SIZE, layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(2, 2)
     ax_x, ax_v, ax_ph, ax_p = axes[0, 0], axes[1, 0], axes[0, 1], axes[1, 1]
     for tt, xx, vv in pieces:
         ax_x.plot(tt, xx, color="C0", lw=1.4)
@@ -134,15 +171,14 @@ def render(result: RunResult, path: Path) -> None:
         ax_p.set_ylim(-top, top)
     if sc.disturbance_bound > 0:
         ax_w = ax_p.twinx()
-        ax_w.plot(result.time, result.w, color="0.5", lw=0.8, alpha=0.7)
+        ax_w.plot(rows["time"], rows["w"], color="0.5", lw=0.8, alpha=0.7)
         ax_w.set_ylim(-1.15 * sc.disturbance_bound, 1.15 * sc.disturbance_bound)
         ax_w.set_ylabel("disturbance w [N] (grey)", color="0.4")
     for ax in (ax_x, ax_v, ax_ph, ax_p):
         ax.grid(True, alpha=0.3)
     state = "converged" if result.converged else "not converged"
-    final = f"final x = {result.x[-1]:.3g} m, {state}"
+    final = f"final x = {result.final_x:.3g} m, {state}"
     name, description = (_plain(shorten(t, TITLE_LIMIT)) for t in (sc.name, sc.description))
     fig.suptitle(f"{name} [{result.transport}] — {final}\n{description}", fontsize=10)
     with atomic_path(Path(path)) as tmp:
-        fig.savefig(tmp, format="png", dpi=110)
-    plt.close(fig)
+        fig.savefig(tmp, format="png", dpi=DPI)

@@ -1,35 +1,19 @@
-"""The files of a run (docs/spec.md §7): ``<out>/<scenario>.csv``, ``<out>/<scenario>.png``,
-``<out>/summary.json``; and the text table the CLI prints."""
+"""The files of a run (docs/spec.md §7): ``<out>/<scenario>.csv`` (or ``.parquet``),
+``<out>/<scenario>.png``, ``<out>/summary.json``; and the text table the CLI prints."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from unstick.errors import shorten
-from unstick.outputs import write_csv, write_json
-from unstick.result import COLUMNS, EVENT_COLUMN, RunResult
+from unstick.outputs import write_json
+from unstick.result import RunResult
+from unstick.stream import rows_path, write_rows
 
 #: Longest scenario name in the table.
 NAME_LIMIT = 40
-
-
-def csv_rows(result: RunResult) -> Iterator[tuple[Any, ...]]:
-    """One row per communication point; ``impulse`` is what was delivered at the step's start.
-    An event-driven run also has rows at its events, marked 1 in a last ``event`` column."""
-    for i in range(len(result.time)):
-        row = (
-            float(result.time[i]),
-            float(result.x[i]),
-            float(result.v[i]),
-            int(result.stuck[i]),
-            int(result.mode[i]),
-            float(result.impulse[i]),
-            float(result.u[i]),
-            float(result.w[i]),
-        )
-        yield row if result.event is None else (*row, int(result.event[i]))
 
 
 def can_log_path(out: Path, scenario: str) -> Path:
@@ -37,19 +21,33 @@ def can_log_path(out: Path, scenario: str) -> Path:
     return Path(out) / f"{scenario}.can.log"
 
 
-def write_run_files(result: RunResult, out: Path, *, plot: bool = True) -> list[Path]:
-    """CSV and (unless ``plot`` is False) PNG of one run, each atomic; returns their paths."""
+def png_path(out: Path, scenario: str) -> Path:
+    """Where the figure of a run goes."""
+    return Path(out) / f"{scenario}.png"
+
+
+def write_run_files(
+    result: RunResult, out: Path, *, plot: bool = True, fmt: str = "csv"
+) -> list[Path]:
+    """The rows file (``fmt``: csv or parquet; unless the run streamed it already) and, unless
+    ``plot`` is False, the PNG of one run, each atomic; returns their paths."""
     out = Path(out)
-    csv_path = out / f"{result.scenario.name}.csv"
-    columns = COLUMNS if result.event is None else (*COLUMNS, EVENT_COLUMN)
-    write_csv(csv_path, columns, csv_rows(result))
-    if not plot:
-        return [csv_path]
+    path = rows_path(out, result.scenario.name, fmt)
+    if result.rows is not None:
+        write_rows(path, result.columns(), fmt)
+    paths = [path]
+    if plot:
+        paths.append(write_plot(result, out))
+    return paths
+
+
+def write_plot(result: RunResult, out: Path) -> Path:
+    """``<out>/<scenario>.png`` (atomic; imports matplotlib)."""
     from unstick.plots import render
 
-    png_path = out / f"{result.scenario.name}.png"
-    render(result, png_path)
-    return [csv_path, png_path]
+    path = png_path(out, result.scenario.name)
+    render(result, path)
+    return path
 
 
 def write_summary(out: Path, data: dict[str, Any] | list[dict[str, Any]]) -> Path:

@@ -312,13 +312,13 @@ class RunResult:
             ) from None
         return pd.DataFrame(self.columns())
 
-    def write(self, out_dir: str | Path, *, plot: bool = True) -> list[Path]:
-        """Write the run's files into ``out_dir`` (created if needed): ``<scenario>.csv``,
-        ``<scenario>.png`` (unless ``plot`` is False) and ``summary.json``, each atomically.
-        Returns their paths."""
+    def write(self, out_dir: str | Path, *, plot: bool = True, fmt: str = "csv") -> list[Path]:
+        """Write the run's files into ``out_dir`` (created if needed): ``<scenario>.csv`` (with
+        ``fmt="parquet"``: ``<scenario>.parquet``), ``<scenario>.png`` (unless ``plot`` is
+        False) and ``summary.json``, each atomically. Returns their paths."""
         from unstick.report import write_run_files, write_summary
 
         out = Path(out_dir)
-        paths = write_run_files(self, out, plot=plot)
+        paths = write_run_files(self, out, plot=plot, fmt=fmt)
         paths.append(write_summary(out, self.summary()))
         return paths
