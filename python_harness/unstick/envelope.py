@@ -1,7 +1,8 @@
 """The plot's decimated rows: what a figure ``columns`` pixels wide can show of a run of any
 length, gathered chunk by chunk (O(pixels) to draw, bounded memory while streaming).
 
-The time axis 0..t_end is cut into ``columns`` equal columns. Of the rows in one column it keeps
+The time axis 0..t_end is cut into ``columns`` equal columns (row t in column
+floor(t·columns/t_end), the last one closed). Of the rows in one column it keeps
 the first and the last and, for each of x, v and w, the first row attaining the column's minimum
 and the first attaining its maximum: a line through them, in time order, covers the same pixels
 as the line through every row. Every event sample is kept as well: a row with an impulse and the
@@ -55,7 +56,7 @@ class EnvelopeAccumulator:
         self._tail: Columns | None = None  # the previous chunk's last row
 
     def _column_of(self, t: np.ndarray) -> np.ndarray:
-        col = np.floor(t * (self.columns / self.t_end))
+        col = np.floor(t * self.columns / self.t_end)
         return np.clip(np.nan_to_num(col, nan=0.0), 0, self.columns - 1).astype(np.int64)
 
     def _events(self, cols: Columns) -> np.ndarray:
