@@ -3,19 +3,23 @@ callgrind, beside the impulsive core's `unstick_step`), their Cortex-M4F .text (
 c_controller/baselines/mcu project), and the wall time of `unstick compare` on the paper's four
 scenarios with every controller, split into plant (fmpy + FMU) and controller (cffi) time.
 
-    python bench/bench_compare.py [--calls N] [--no-mcu] [--no-compare] [--json FILE]
+    python bench/bench_compare.py [--calls N] [--no-mcu] [--no-compare] [--json FILE] [--quick]
+
+``--quick`` (smoke): the double build, two sample kinds, 1000 calls; the MCU size report; one
+scenario for 2 s of ``compare``.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import re
 import shutil
 import subprocess
 import tempfile
 import time
 from pathlib import Path
+
+from benchinfo import RunInfo, write_json
 
 REPO = Path(__file__).resolve().parents[1]
 BL = REPO / "c_controller" / "baselines"
@@ -100,13 +104,13 @@ def mcu_text(out: Path) -> dict[str, int]:
     }
 
 
-def compare_wall() -> dict[str, dict[str, float]]:
+def compare_wall(quick: bool = False) -> dict[str, dict[str, float]]:
     from unstick.compare import compare, prepare
     from unstick.scenario import PAPER_SCENARIOS
 
     res: dict[str, dict[str, float]] = {}
-    for name in PAPER_SCENARIOS:
-        sc, tuning = prepare(name, [], stop_time=60.0)
+    for name in PAPER_SCENARIOS[:1] if quick else PAPER_SCENARIOS:
+        sc, tuning = prepare(name, [], stop_time=2.0 if quick else 60.0)
         t0 = time.perf_counter()
         c = compare(sc, tuning=tuning)
         total = time.perf_counter() - t0
@@ -148,7 +152,9 @@ def main() -> int:
     ap.add_argument("--no-compare", action="store_true")
     ap.add_argument("--json", type=Path)
     ap.add_argument("--landing", action="store_true", help="only the landing error vs tau")
+    ap.add_argument("--quick", action="store_true", help="a smoke run (see above)")
     args = ap.parse_args()
+    calls = 1000 if args.quick else args.calls
     if args.landing:
         for name in ("paper-spring", "paper-throttle"):
             for ctrl in ("impulsive-pulse", "impulsive-pulse-fc"):
@@ -157,14 +163,16 @@ def main() -> int:
                     f"{name} {ctrl}: " + ", ".join(f"{t:g} s -> {e:.3g} m" for t, e in land.items())
                 )
         return 0
-    out: dict[str, object] = {}
+    info = RunInfo()
+    out: dict[str, object] = {"calls": calls}
     with tempfile.TemporaryDirectory() as tmp_name:
         tmp = Path(tmp_name)
         if shutil.which("valgrind"):
             ir: dict[str, dict[str, float]] = {}
-            for real in ("double", "float"):
+            modes = ("pid", "pwm-fire") if args.quick else MODES
+            for real in ("double",) if args.quick else ("double", "float"):
                 exe = build(tmp, real)
-                ir[real] = {m: ir_per_call(exe, m, args.calls, tmp) for m in MODES}
+                ir[real] = {m: ir_per_call(exe, m, calls, tmp) for m in modes}
             out["instructions_per_call"] = ir
             for real, row in ir.items():
                 print(f"x86-64 {real}: " + ", ".join(f"{m} {v:.1f} Ir" for m, v in row.items()))
@@ -172,14 +180,16 @@ def main() -> int:
             out["cortex_m4f_text"] = sizes = mcu_text(tmp)
             print("Cortex-M4F .text (B): " + ", ".join(f"{k} {v}" for k, v in sizes.items()))
     if not args.no_compare:
-        out["compare_wall"] = wall = compare_wall()
+        out["compare_wall"] = wall = compare_wall(args.quick)
         for name, row in wall.items():
             print(
-                f"unstick compare {name} (60 s, 5 controllers): {row['total_s']:.2f} s wall, "
+                f"unstick compare {name} ({row['steps']:.0f} FMU steps, 5 controllers): "
+                f"{row['total_s']:.2f} s wall, "
                 f"plant {row['plant_s']:.2f} s, controller {row['controller_s']:.2f} s"
             )
+    out = {**info.finish(), **out}
     if args.json:
-        args.json.write_text(json.dumps(out, indent=2) + "\n")
+        write_json(args.json, out)
     return 0
 
 

@@ -1,10 +1,11 @@
 """Controller core benchmark: instructions per call on x86-64 (valgrind callgrind) and the
 Cortex-M4F .text/.data/.bss and stack (arm-none-eabi-size, -fstack-usage, QEMU painted stack).
 
-    python bench/bench_controller.py [--calls 100000] [--json out.json]
+    python bench/bench_controller.py [--calls 100000] [--json out.json] [--no-mcu] [--quick]
 
 Builds the core with the package build's flags (-O3, as CMake Release) into a temporary
 directory; needs gcc, valgrind, and for the MCU part arm-none-eabi-gcc + qemu-system-arm.
+``--quick``: the double core only, two sample kinds, 1000 calls each, MCU part as usual (smoke).
 """
 
 from __future__ import annotations
@@ -12,13 +13,13 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import json
-import platform
 import re
 import subprocess
 import sys
 import tempfile
-from datetime import datetime, timezone
 from pathlib import Path
+
+from benchinfo import RunInfo, write_json
 
 REPO = Path(__file__).resolve().parents[1]
 CORE = REPO / "c_controller"
@@ -74,17 +75,6 @@ def instructions_per_call(exe: Path, mode: str, calls: int, out_dir: Path) -> fl
     return int(m.group(1)) / calls
 
 
-def cpu_model() -> str:
-    try:
-        out = subprocess.run(["lscpu"], capture_output=True, text=True, check=True).stdout
-        for line in out.splitlines():
-            if line.startswith("Model name:"):
-                return line.split(":", 1)[1].strip()
-    except (OSError, subprocess.CalledProcessError):
-        pass
-    return platform.processor() or "unknown"
-
-
 def mcu_figures(tmp: Path) -> dict[str, object]:
     spec = importlib.util.spec_from_file_location("unstick_mcu_tool", CORE / "firmware" / "mcu.py")
     assert spec is not None and spec.loader is not None
@@ -104,25 +94,25 @@ def main() -> int:
     ap.add_argument("--calls", type=int, default=100_000)
     ap.add_argument("--json", type=Path)
     ap.add_argument("--no-mcu", action="store_true")
+    ap.add_argument("--quick", action="store_true", help="double, 2 kinds, 1000 calls (smoke)")
     args = ap.parse_args()
-    res: dict[str, object] = {
-        "date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
-        "cpu": cpu_model(),
-        "calls": args.calls,
-    }
+    calls = 1000 if args.quick else args.calls
+    info = RunInfo()
+    res: dict[str, object] = {"calls": calls}
     with tempfile.TemporaryDirectory() as td:
         tmp = Path(td)
-        for real in ("double", "float"):
+        modes = ("moving", "fire") if args.quick else MODES
+        for real in ("double",) if args.quick else ("double", "float"):
             exe = build_driver(tmp, real)
             res[f"x86_64_{real}_ir_per_call"] = {
-                mode: round(instructions_per_call(exe, mode, args.calls, tmp), 1) for mode in MODES
+                mode: round(instructions_per_call(exe, mode, calls, tmp), 1) for mode in modes
             }
         if not args.no_mcu:
             res["cortex_m4f"] = mcu_figures(tmp)
-    text = json.dumps(res, indent=2)
-    print(text)
+    res = {**info.finish(), **res}
+    print(json.dumps(res, indent=2))
     if args.json:
-        args.json.write_text(text + "\n")
+        write_json(args.json, res)
     return 0
 
 

@@ -3,7 +3,7 @@ checks and decode, controller step, ImpulseCmd encode and E2E protect -- the wor
 does per step besides the socket calls. Float core, as on every ECU host. Deterministic, unlike
 wall time.
 
-    python bench/bench_ecu_node_ir.py [--frames N]
+    python bench/bench_ecu_node_ir.py [--frames N] [--quick]
 """
 
 from __future__ import annotations
@@ -15,6 +15,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from benchinfo import RunInfo
+
 ROOT = Path(__file__).resolve().parents[1]
 CAN = ROOT / "c_controller" / "can"
 CTRL = ROOT / "c_controller"
@@ -23,7 +25,11 @@ CTRL = ROOT / "c_controller"
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=1000)
+    ap.add_argument("--quick", action="store_true", help="100 frames (smoke)")
     args = ap.parse_args()
+    if args.quick:
+        args.frames = 100
+    info = RunInfo()
     with tempfile.TemporaryDirectory() as tmp:
         exe = Path(tmp) / "ecu_node_ir"
         sources = [
@@ -78,6 +84,7 @@ def main() -> int:
         f"unstick_ecu_node_rx: {per:.0f} instructions per step (SimTime + PlantState; "
         "x86-64, -O2, float core)"
     )
+    info.finish()
     return 0
 
 

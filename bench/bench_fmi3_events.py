@@ -15,16 +15,17 @@ FMU through fmpy's FMU3Slave for a trivial step (a stuck mass: doStep does nothi
 moving one. ``--table`` prints the docs/paper.md comparison (impulse times, stuck positions,
 final x).
 
-    python bench/bench_fmi3_events.py [--repeat 7] [--table] [--quick]
+    python bench/bench_fmi3_events.py [--repeat 7] [--table] [--json FILE] [--quick]
 """
 
 from __future__ import annotations
 
 import argparse
-import os
 import statistics
 import time
+from pathlib import Path
 
+from benchinfo import RunInfo, write_json
 from unstick.master import run_scenario
 from unstick.plant import Plant
 from unstick.result import RunResult
@@ -56,9 +57,11 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--table", action="store_true", help="print the docs/paper.md table")
     ap.add_argument("--quick", action="store_true", help="one repetition, few steps (CI)")
+    ap.add_argument("--json", type=Path, help="also write the figures as JSON here")
     args = ap.parse_args()
     repeat = 1 if args.quick else args.repeat
-    print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    info = RunInfo()
+    rows = []
     walls: dict[tuple[str, int, float], list[float]] = {}
     loops: dict[tuple[str, int, float], list[float]] = {}
     results: dict[tuple[str, int, float], RunResult] = {}
@@ -83,6 +86,10 @@ def main() -> None:
         w2, w3 = statistics.median(walls[k2]), statistics.median(walls[k3])
         loop_up.append(l2 / l3)
         run_up.append(w2 / w3)
+        rows.append(
+            {"scenario": name, "do_steps_fmi2": s2, "do_steps_fmi3": s3, "loop_fmi2_ms": l2 * 1e3,
+             "loop_fmi3_ms": l3 * 1e3, "run_fmi2_ms": w2 * 1e3, "run_fmi3_ms": w3 * 1e3}
+        )  # fmt: skip
         print(
             f"| {name} | {s2} | {s3} | {l2 * 1e3:.1f} ms | {l3 * 1e3:.2f} ms | {l2 / l3:.0f}x "
             f"| {w2 * 1e3:.1f} ms | {w3 * 1e3:.1f} ms | {w2 / w3:.1f}x |"
@@ -104,7 +111,13 @@ def main() -> None:
                 times = ", ".join(f"{t:.15g}" for t in s["impulse_times"])
                 stuck = ", ".join(f"{x:.6g}" for x in s["stuck_positions"])
                 print(f"| {name} | {label}, h = {h:g} | {times} | {stuck} | {s['final_x']:.3g} |")
-    print(f"\nload average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    meta = info.finish()
+    if args.json:
+        write_json(
+            args.json,
+            {**meta, "repeat": repeat, "rows": rows, "fmu3_trivial_us": trivial * 1e6,
+             "fmu3_moving_us": moving * 1e6},
+        )  # fmt: skip
 
 
 if __name__ == "__main__":

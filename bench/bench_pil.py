@@ -1,6 +1,8 @@
 """PIL benchmark: the firmware on QEMU mps2-an386 over SLCAN, against the raw UART floor.
 
-    python bench/bench_pil.py [--steps N] [--out results/bench_pil.json]
+    python bench/bench_pil.py [--steps N] [--out results/bench_pil.json] [--quick]
+
+``--quick`` (smoke): the TCP link only, 20 steps each, the painted stack after 30 steps.
 
 For each link (``tcp`` with nodelay, ``pty``):
 
@@ -21,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import re
 import socket
 import statistics
@@ -32,6 +33,7 @@ import time
 from pathlib import Path
 
 import serial
+from benchinfo import RunInfo, write_json
 from unstick.backends.pil import PilBackend
 from unstick.pil.firmware import firmware_source_dir
 from unstick.pil.qemu import QemuEcu
@@ -214,20 +216,23 @@ def painted_stack(elf: Path, link: str, n: int) -> int:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=1000)
-    ap.add_argument("--out", type=Path)
+    ap.add_argument("--out", type=Path, help="also write the figures as JSON here")
+    ap.add_argument("--quick", action="store_true", help="TCP only, 20 steps (smoke)")
     args = ap.parse_args(argv)
+    steps = 20 if args.quick else args.steps
+    info = RunInfo()
     with tempfile.TemporaryDirectory(prefix="bench-pil-") as tmp:
         bdir = build(Path(tmp) / "build")
         fw, echo = bdir / "unstick_pil.elf", bdir / "unstick_uart_echo.elf"
         res: dict[str, object] = {
-            "machine": f"{platform.node()} {platform.machine()} {platform.processor()}",
-            "python": sys.version.split()[0],
+            **info.as_dict(),
+            "steps": steps,
             "qemu": subprocess.run(["qemu-system-arm", "--version"], capture_output=True,
                                    text=True, check=True).stdout.splitlines()[0],
         }  # fmt: skip
-        for link in ("tcp", "pty"):
-            f = floor(echo, link, args.steps)
-            p = pil(fw, link, args.steps, None)
+        for link in ("tcp",) if args.quick else ("tcp", "pty"):
+            f = floor(echo, link, steps)
+            p = pil(fw, link, steps, None)
             res[link] = {
                 "floor": f,
                 "pil": p,
@@ -236,16 +241,14 @@ def main(argv: list[str] | None = None) -> int:
                 "rate_ratio": p["per_s"] / f["per_s"],
             }
             if args.out:  # partial results survive a later failure
-                args.out.parent.mkdir(parents=True, exist_ok=True)
-                args.out.write_text(json.dumps(res, indent=2) + "\n")
+                write_json(args.out, res)
         res["size"] = map_split(bdir / "unstick_pil.map", fw)
         res["stack_static"] = stack_frames(bdir)
-        res["stack_painted_bytes"] = painted_stack(fw, "tcp", 300)
-    text = json.dumps(res, indent=2)
-    print(text)
+        res["stack_painted_bytes"] = painted_stack(fw, "tcp", 30 if args.quick else 300)
+    res = {**res, **info.finish()}
+    print(json.dumps(res, indent=2))
     if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(text + "\n")
+        write_json(args.out, res)
     return 0
 
 

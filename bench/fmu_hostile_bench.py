@@ -1,6 +1,6 @@
 """Cost of one doStep on the red-team parameter sets: wall time and event-function evaluations.
 
-Usage: python bench/fmu_hostile_bench.py [--fmu PATH] [--timeout S]
+Usage: python bench/fmu_hostile_bench.py [--fmu PATH] [--timeout S] [--json FILE] [--quick]
 
 Each case runs in a child process with a timeout, so an FMU that hangs (as before the bounded
 search) is reported as such instead of stopping the benchmark. Evaluations are read from the
@@ -13,6 +13,9 @@ import argparse
 import json
 import subprocess
 import sys
+from pathlib import Path
+
+from benchinfo import RunInfo, write_json
 
 CASES: list[tuple[str, dict[str, float], float, float]] = [
     # name, parameters, start time, step
@@ -35,6 +38,7 @@ CASES: list[tuple[str, dict[str, float], float, float]] = [
     ("x_start = 1e308, x0 = -1e308", {"x_start": 1e308, "x0": -1e308}, 0.0, 1e-3),
     ("paper plant, h = 1 ms", {"x_start": 2.5}, 0.0, 1e-3),
 ]
+QUICK = ("w_omega = 1e16, stuck, t = 1", "x_start = 1e308, x0 = -1e308", "paper plant, h = 1 ms")
 
 CHILD = """
 import json, sys, time
@@ -67,10 +71,16 @@ def main() -> int:
     ap.add_argument(
         "--timeout", type=float, default=60.0, help="seconds per case (child start included)"
     )
+    ap.add_argument("--json", type=Path, help="also write the rows as JSON here")
+    ap.add_argument("--quick", action="store_true", help=f"only {', '.join(QUICK)} (smoke)")
     args = ap.parse_args()
+    info = RunInfo()
+    rows = []
     print("| case | result | doStep wall | evaluations |")
     print("|---|---|---|---|")
     for name, params, t0, h in CASES:
+        if args.quick and name not in QUICK:
+            continue
         argv = [sys.executable, "-c", CHILD, args.fmu, json.dumps(params), str(t0), str(h)]
         try:
             out = subprocess.run(argv, capture_output=True, text=True, timeout=args.timeout)
@@ -84,6 +94,10 @@ def main() -> int:
         evals = row.get("evaluations")
         evals_text = "-" if evals is None else f"{evals:,}"
         print(f"| {name} | {row['result']} | {wall_text} | {evals_text} |")
+        rows.append({"case": name, **row})
+    meta = info.finish()
+    if args.json:
+        write_json(args.json, {**meta, "rows": rows})
     return 0
 
 

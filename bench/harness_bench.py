@@ -6,22 +6,22 @@
    control (same parameters, step and stop time), as a wall-time ratio measured in one run;
 4. the wall time of ``unstick demo`` (a subprocess, default transport, fresh output dir).
 
-Figures 1-3 are process CPU times (best of ``--repeat``), 4 is wall time.
+Figures 1-3 are process CPU times (best of ``--repeat``), 4 is wall time. ``--quick``: 200 steps,
+one repetition, and ``unstick demo --transport sil --no-plot`` (a smoke run, seconds).
 
-Usage: python bench/harness_bench.py [--repeat N] [--json FILE]
+Usage: python bench/harness_bench.py [--repeat N] [--json FILE] [--quick]
 """
 
 from __future__ import annotations
 
 import argparse
-import json
-import platform
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
+from benchinfo import RunInfo, write_json
 from fmpy import simulate_fmu
 from unstick.backends import Answer, make_backend
 from unstick.fmu import fmu_path
@@ -58,10 +58,15 @@ def _best(fn, repeat: int) -> float:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--json", type=Path)
+    ap.add_argument("--json", type=Path, help="also write the figures as JSON here")
+    ap.add_argument("--quick", action="store_true", help="200 steps, once, a sil demo (smoke)")
     args = ap.parse_args()
+    repeat = 1 if args.quick else args.repeat
+    info = RunInfo()
 
-    sc = load_scenario("paper-spring-disturbed").with_run_settings(0.01, 200.0)
+    sc = load_scenario("paper-spring-disturbed").with_run_settings(
+        0.01, 2.0 if args.quick else 200.0
+    )
     n = sc.n_steps
     params = sc.controller_params()
 
@@ -72,9 +77,9 @@ def main() -> int:
         finally:
             backend.close()
 
-    t_sil = _best(lambda: run_with("sil"), args.repeat)
+    t_sil = _best(lambda: run_with("sil"), repeat)
     t_virtual = _best(lambda: run_with("virtual"), 1)
-    t_master_free = _best(lambda: cosimulate(sc, NoController()), args.repeat)
+    t_master_free = _best(lambda: cosimulate(sc, NoController()), repeat)
     start = sc.plant_parameters()
     t_fmpy = _best(
         lambda: simulate_fmu(
@@ -86,31 +91,20 @@ def main() -> int:
             start_values=start,
             output=["x", "v", "stuck", "mode"],
         ),
-        args.repeat,
+        repeat,
     )
 
     with tempfile.TemporaryDirectory() as tmp:
         exe = Path(sys.executable).with_name("unstick")
         t0 = time.perf_counter()
+        quick = ["--transport", "sil", "--no-plot"] if args.quick else []
         subprocess.run(
-            [str(exe), "demo", "--no-progress"], cwd=tmp, check=True, capture_output=True
+            [str(exe), "demo", "--no-progress", *quick], cwd=tmp, check=True, capture_output=True
         )
         t_demo = time.perf_counter() - t0
 
-    cpu = "unknown"
-    try:
-        out = subprocess.run(["lscpu"], capture_output=True, text=True, check=False).stdout
-        cpu = next(
-            line.split(":", 1)[1].strip()
-            for line in out.splitlines()
-            if line.startswith("Model name")
-        )
-    except (OSError, StopIteration):
-        pass
     result = {
-        "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
-        "cpu": cpu,
-        "python": platform.python_version(),
+        **info.finish(),
         "steps": n,
         "sil_steps_per_s": n / t_sil,
         "virtual_steps_per_s": n / t_virtual,
@@ -119,12 +113,14 @@ def main() -> int:
         "overhead_ratio_master_vs_simulate_fmu": t_master_free / t_fmpy,
         "overhead_ratio_sil_vs_simulate_fmu": t_sil / t_fmpy,
         "demo_wall_s": t_demo,
-        "repeat": args.repeat,
+        "demo_command": "unstick demo --no-progress" + (" --transport sil --no-plot" * args.quick),
+        "repeat": repeat,
         "note": "process CPU time, best of --repeat runs (virtual: one run); demo: wall time",
     }
-    print(json.dumps(result, indent=2))
+    for key, value in result.items():
+        print(f"{key}: {value:.4g}" if isinstance(value, float) else f"{key}: {value}")
     if args.json:
-        args.json.write_text(json.dumps(result, indent=2) + "\n")
+        write_json(args.json, result)
     return 0
 
 

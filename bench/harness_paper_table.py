@@ -1,7 +1,9 @@
 """The table of docs/paper.md: the theorem's bound q = alpha0/(alpha - alpha0) against the
 measured contraction ratios |xi_{i+1} - r| / |xi_i - r| of the stuck positions.
 
-Usage: python bench/harness_paper_table.py [--transport virtual]
+Usage: python bench/harness_paper_table.py [--transport virtual] [--quick]
+
+``--quick`` (smoke): the first two rows, on ``sil``.
 """
 
 from __future__ import annotations
@@ -32,14 +34,17 @@ CASES: list[tuple[str, str, tuple[str, ...]]] = [
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--transport", default="virtual")
+    ap.add_argument("--quick", action="store_true", help="two rows on sil (smoke)")
     args = ap.parse_args()
+    cases = CASES[:2] if args.quick else CASES
+    transport = "sil" if args.quick else args.transport
     print(
         "| scenario | disturbance | q bound | measured ratios | max ratio | impulses "
         "| final x [m] |"
     )
     print("|---|---|---|---|---|---|---|")
-    for name, label, sets in CASES:
-        res = run_scenario(load_scenario(name).with_overrides(list(sets)), args.transport)
+    for name, label, sets in cases:
+        res = run_scenario(load_scenario(name).with_overrides(list(sets)), transport)
         sc = res.scenario
         alpha, a0 = sc.plant_value("alpha"), sc.disturbance_bound
         q = sc.theorem_bound()
