@@ -42,14 +42,14 @@ def _run(name: str, fmi: int, h: float) -> tuple[RunResult, float]:
 
 
 def _step_cost(moving: bool, steps: int) -> float:
-    """Seconds per FMU3Slave doStep (h = 1 ms), stuck or moving plant."""
+    """CPU seconds per FMU3Slave doStep (h = 1 ms), stuck or moving plant."""
     params = {"x_start": 2.5, "w_amplitude": 1.7, "w_omega": 1.3} if moving else {"x_start": 0.5}
     with Plant(fmi_version=3, parameters=params) as plant:
         fmu, h = plant._fmu, 1e-3
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         for n in range(steps):
             fmu.doStep(n * h, h)
-        return (time.perf_counter() - t0) / steps
+        return (time.process_time() - t0) / steps
 
 
 def main() -> None:
@@ -96,10 +96,13 @@ def main() -> None:
         )
     print(f"\nmin speed-up: loop {min(loop_up):.0f}x, whole run {min(run_up):.1f}x (target >= 20x)")
     steps = 2000 if args.quick else 20000
-    trivial, moving = _step_cost(False, steps), _step_cost(True, steps)
+    pairs = [(_step_cost(False, steps), _step_cost(True, steps)) for _ in range(repeat)]
+    trivial, moving = min(p[0] for p in pairs), min(p[1] for p in pairs)
+    ratio = statistics.median(m / t for t, m in pairs)
     print(
         f"FMU3Slave doStep (h = 1 ms): trivial (stuck) {trivial * 1e6:.2f} us, "
-        f"moving {moving * 1e6:.2f} us, ratio {moving / trivial:.2f}"
+        f"moving {moving * 1e6:.2f} us (CPU time, best of {repeat}), "
+        f"ratio {ratio:.2f} (median of paired runs)"
     )
     if args.table:
         print()
@@ -116,7 +119,7 @@ def main() -> None:
         write_json(
             args.json,
             {**meta, "repeat": repeat, "rows": rows, "fmu3_trivial_us": trivial * 1e6,
-             "fmu3_moving_us": moving * 1e6},
+             "fmu3_moving_us": moving * 1e6, "fmu3_moving_over_trivial": ratio},
         )  # fmt: skip
 
 

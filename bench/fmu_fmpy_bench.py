@@ -1,9 +1,10 @@
-"""Steps per second of the FrictionOscillator FMU through fmpy's low-level FMU2Slave loop
-(setReal + doStep + getReal per step), next to the same loop on a stuck plant (constant force: the
-model's doStep is a few comparisons, so that loop is the fmpy call overhead of a trivial FMU), and
-the direct C loop (bench/fmu_step_bench.c, built here with gcc -std=c99 -O3 -DNDEBUG from
-fmu_src/ unless ``--c-bench`` names a build of it) with its wall time and callgrind instruction
-count per step (the difference of a 20 000-step and a 0-step run, over 20 000).
+"""Steps per second of the FrictionOscillator FMU through fmpy's low-level FMU2Slave loop (setReal +
+doStep + getReal per step, CPU time, best of 5 interleaved rounds), next to the same loop on a
+stuck plant (constant force: the model's doStep is a few comparisons, so that loop is the fmpy call
+overhead of a trivial FMU), and the direct C loop (bench/fmu_step_bench.c, built here with gcc
+-std=c99 -O3 -DNDEBUG from fmu_src/ unless ``--c-bench`` names a build of it) with its wall time
+and callgrind instruction count per step (the difference of a 20 000-step and a 0-step run,
+over 20 000).
 
     python bench/fmu_fmpy_bench.py [--steps N] [--c-bench EXE] [--json FILE] [--quick]
 """
@@ -13,6 +14,7 @@ from __future__ import annotations
 import argparse
 import re
 import shutil
+import statistics
 import subprocess
 import tempfile
 import time
@@ -26,7 +28,8 @@ from unstick.fmu import fmu_path
 
 
 def fmpy_loop(params: dict[str, float], steps: int, h: float = 1e-3) -> float:
-    """Mean wall time per step (s) of setReal + doStep + getReal through fmpy."""
+    """Mean CPU time per step (s) of setReal + doStep + getReal through fmpy (process time:
+    waiting for a core on the shared machine does not count)."""
     path = str(fmu_path())
     md = read_model_description(path)
     vr = {v.name: v.valueReference for v in md.modelVariables}
@@ -43,12 +46,12 @@ def fmpy_loop(params: dict[str, float], steps: int, h: float = 1e-3) -> float:
     fmu.setReal([vr[k] for k in params], list(params.values()))
     fmu.exitInitializationMode()
     u, out = [vr["u"]], [vr["x"], vr["v"]]
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     for n in range(steps):
         fmu.setReal(u, [0.0])
         fmu.doStep(n * h, h)
         fmu.getReal(out)
-    dt = (time.perf_counter() - t0) / steps
+    dt = (time.process_time() - t0) / steps
     fmu.terminate()
     fmu.freeInstance()
     shutil.rmtree(unzip, ignore_errors=True)
@@ -114,20 +117,21 @@ def main() -> None:
     ap.add_argument("--json", type=Path, help="also write the figures as JSON here")
     ap.add_argument("--quick", action="store_true", help="2000 steps, once (a smoke run)")
     args = ap.parse_args()
-    steps, rounds = (2000, 1) if args.quick else (args.steps, 3)
+    steps, rounds = (2000, 1) if args.quick else (args.steps, 5)
     info = RunInfo()
     moving = {"x_start": 2.5, "w_amplitude": 1.7, "w_omega": 1.3}
     stuck = {"x_start": 0.5}
     runs = [(fmpy_loop(stuck, steps), fmpy_loop(moving, steps)) for _ in range(rounds)]
-    t_stuck = min(r[0] for r in runs)  # best of 3, interleaved (shared, noisy machine)
+    t_stuck = min(r[0] for r in runs)  # best of 5, interleaved (shared, noisy machine)
     t_moving = min(r[1] for r in runs)
+    ratio = statistics.median(m / s for s, m in runs)  # paired: back to back, same load
     print(
         f"fmpy loop, stuck plant (trivial doStep): {t_stuck * 1e6:7.2f} us/step "
         f"({1 / t_stuck:,.0f} steps/s)"
     )
     print(
         f"fmpy loop, moving plant (stick-slip)   : {t_moving * 1e6:7.2f} us/step "
-        f"({1 / t_moving:,.0f} steps/s), ratio {t_moving / t_stuck:.2f}"
+        f"({1 / t_moving:,.0f} steps/s), ratio {ratio:.2f} (median of paired rounds)"
     )
     with tempfile.TemporaryDirectory() as tmp:
         exe = args.c_bench or build_c_bench(Path(tmp))
@@ -141,7 +145,7 @@ def main() -> None:
         "steps": steps,
         "fmpy_stuck_us_per_step": t_stuck * 1e6,
         "fmpy_moving_us_per_step": t_moving * 1e6,
-        "moving_over_stuck": t_moving / t_stuck,
+        "moving_over_stuck_paired_median": ratio,
         "c_ns_per_step": ns,
         "c_instructions_per_step": ir,
     }

@@ -35,6 +35,12 @@ CASES: list[tuple[str, dict[str, float], float, float]] = [
     ),
     ("b = 1e10, h = 1 ms", {"b": 1e10, "x_start": 2.5}, 0.0, 1e-3),
     ("b = 1e10, h = 10 us", {"b": 1e10, "x_start": 2.5}, 0.0, 1e-5),
+    (
+        "b = 1e10, w_amplitude = 0.1, h = 1 ms",
+        {"b": 1e10, "x_start": 2.5, "w_amplitude": 0.1},
+        0.0,
+        1e-3,
+    ),
     ("x_start = 1e308, x0 = -1e308", {"x_start": 1e308, "x0": -1e308}, 0.0, 1e-3),
     ("paper plant, h = 1 ms", {"x_start": 2.5}, 0.0, 1e-3),
 ]
