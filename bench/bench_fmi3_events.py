@@ -8,9 +8,10 @@ For each scenario, in one process and interleaved (so that load affects both ali
 - FMI 3.0 event-driven, h = 0.01 (the controller's samples as in FMI 2.0, plus the events).
 
 Reports doSteps per run, the median wall time of the master loop (``RunResult.wall_time_s``:
-first doStep to last answer) and of the whole ``run_scenario`` call (plant instantiation, the
-controller backend and result assembly included) over ``--repeat`` runs, the speed-ups FMI 2.0
-h = 0.01 / FMI 3.0 h = 1 of both (target >= 20x), and the per-doStep cost of the FMI 3.0
+first doStep to last answer) and the median process CPU time of the whole ``run_scenario`` call
+(plant instantiation, the controller backend and result assembly included; CPU time, so that
+waiting for a core on the shared machine does not count) over ``--repeat`` runs, the speed-ups
+FMI 2.0 h = 0.01 / FMI 3.0 h = 1 of both (target >= 20x), and the per-doStep cost of the FMI 3.0
 FMU through fmpy's FMU3Slave for a trivial step (a stuck mass: doStep does nothing) and a
 moving one. ``--table`` prints the docs/paper.md comparison (impulse times, stuck positions,
 final x).
@@ -35,10 +36,11 @@ VARIANTS = (("FMI 2.0 sampled", 2, 0.01), ("FMI 3.0 events", 3, 1.0), ("FMI 3.0 
 
 
 def _run(name: str, fmi: int, h: float) -> tuple[RunResult, float]:
+    """The run and the process CPU time of the whole run_scenario call."""
     sc = load_scenario(name).with_run_settings(h, None)
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     result = run_scenario(sc, "sil", fmi=fmi)
-    return result, time.perf_counter() - t0
+    return result, time.process_time() - t0
 
 
 def _step_cost(moving: bool, steps: int) -> float:
@@ -62,20 +64,20 @@ def main() -> None:
     repeat = 1 if args.quick else args.repeat
     info = RunInfo()
     rows = []
-    walls: dict[tuple[str, int, float], list[float]] = {}
+    run_cpu: dict[tuple[str, int, float], list[float]] = {}
     loops: dict[tuple[str, int, float], list[float]] = {}
     results: dict[tuple[str, int, float], RunResult] = {}
     for _ in range(repeat):
         for name in PAPER_SCENARIOS:
             for _label, fmi, h in VARIANTS:
-                res, wall = _run(name, fmi, h)
-                walls.setdefault((name, fmi, h), []).append(wall)
+                res, cpu = _run(name, fmi, h)
+                run_cpu.setdefault((name, fmi, h), []).append(cpu)
                 loops.setdefault((name, fmi, h), []).append(res.wall_time_s)
                 results[(name, fmi, h)] = res
     print()
     print(
         "| scenario | doSteps FMI 2.0 h=0.01 | doSteps FMI 3.0 h=1 | loop FMI 2.0 | loop FMI 3.0 "
-        "| loop speed-up | run FMI 2.0 | run FMI 3.0 | run speed-up |"
+        "| loop speed-up | run CPU FMI 2.0 | run CPU FMI 3.0 | run speed-up |"
     )
     print("|---|---|---|---|---|---|---|---|---|")
     loop_up, run_up = [], []
@@ -83,12 +85,12 @@ def main() -> None:
         k2, k3 = (name, 2, 0.01), (name, 3, 1.0)
         s2, s3 = results[k2].summary()["do_steps"], results[k3].summary()["do_steps"]
         l2, l3 = statistics.median(loops[k2]), statistics.median(loops[k3])
-        w2, w3 = statistics.median(walls[k2]), statistics.median(walls[k3])
+        w2, w3 = statistics.median(run_cpu[k2]), statistics.median(run_cpu[k3])
         loop_up.append(l2 / l3)
         run_up.append(w2 / w3)
         rows.append(
             {"scenario": name, "do_steps_fmi2": s2, "do_steps_fmi3": s3, "loop_fmi2_ms": l2 * 1e3,
-             "loop_fmi3_ms": l3 * 1e3, "run_fmi2_ms": w2 * 1e3, "run_fmi3_ms": w3 * 1e3}
+             "loop_fmi3_ms": l3 * 1e3, "run_cpu_fmi2_ms": w2 * 1e3, "run_cpu_fmi3_ms": w3 * 1e3}
         )  # fmt: skip
         print(
             f"| {name} | {s2} | {s3} | {l2 * 1e3:.1f} ms | {l3 * 1e3:.2f} ms | {l2 / l3:.0f}x "

@@ -6,7 +6,8 @@
    control (same parameters, step and stop time), as a wall-time ratio measured in one run;
 4. the wall time of ``unstick demo`` (a subprocess, default transport, fresh output dir).
 
-Figures 1-3 are process CPU times (best of ``--repeat``), 4 is wall time. ``--quick``: 200 steps,
+Figures 1-3 are process CPU times (best of ``--repeat`` interleaved rounds; ratios: the median
+of the per-round ratios), 4 is wall time and the child's CPU time. ``--quick``: 200 steps,
 one repetition, and ``unstick demo --transport sil --no-plot`` (a smoke run, seconds).
 
 Usage: python bench/harness_bench.py [--repeat N] [--json FILE] [--quick]
@@ -15,10 +16,13 @@ Usage: python bench/harness_bench.py [--repeat N] [--json FILE] [--quick]
 from __future__ import annotations
 
 import argparse
+import resource
+import statistics
 import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from benchinfo import RunInfo, write_json
@@ -44,15 +48,12 @@ class NoController:
         pass
 
 
-def _best(fn, repeat: int) -> float:
-    """Best-of-``repeat`` CPU time of this process (all threads): on the shared, loaded machine
-    this excludes the time the process waits to be scheduled, which wall time does not."""
-    times = []
-    for _ in range(repeat):
-        t0 = time.process_time()
-        fn()
-        times.append(time.process_time() - t0)
-    return min(times)
+def _cpu(fn: Callable[[], object]) -> float:
+    """CPU time of this process (all threads) for one call of ``fn``: on the shared, loaded
+    machine this excludes the time the process waits to be scheduled, which wall time does not."""
+    t0 = time.process_time()
+    fn()
+    return time.process_time() - t0
 
 
 def main() -> int:
@@ -77,12 +78,10 @@ def main() -> int:
         finally:
             backend.close()
 
-    t_sil = _best(lambda: run_with("sil"), repeat)
-    t_virtual = _best(lambda: run_with("virtual"), 1)
-    t_master_free = _best(lambda: cosimulate(sc, NoController()), repeat)
     start = sc.plant_parameters()
-    t_fmpy = _best(
-        lambda: simulate_fmu(
+
+    def fmpy_alone() -> None:
+        simulate_fmu(
             str(fmu_path()),
             fmi_type="CoSimulation",
             start_time=0.0,
@@ -90,18 +89,30 @@ def main() -> int:
             output_interval=sc.step,
             start_values=start,
             output=["x", "v", "stuck", "mode"],
-        ),
-        repeat,
-    )
+        )
+
+    # Interleaved: each round runs the three loops back to back, so a ratio within a round sees
+    # one load; the ratios reported are medians over the rounds, the CPU times the best rounds.
+    rounds = [
+        (_cpu(lambda: run_with("sil")), _cpu(lambda: cosimulate(sc, NoController())),
+         _cpu(fmpy_alone))
+        for _ in range(repeat)
+    ]  # fmt: skip
+    t_sil, t_master_free, t_fmpy = (min(r[i] for r in rounds) for i in range(3))
+    free_ratio = statistics.median(r[1] / r[2] for r in rounds)
+    sil_ratio = statistics.median(r[0] / r[2] for r in rounds)
+    t_virtual = _cpu(lambda: run_with("virtual"))
 
     with tempfile.TemporaryDirectory() as tmp:
         exe = Path(sys.executable).with_name("unstick")
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), resource.getrusage(resource.RUSAGE_CHILDREN)
         quick = ["--transport", "sil", "--no-plot"] if args.quick else []
         subprocess.run(
             [str(exe), "demo", "--no-progress", *quick], cwd=tmp, check=True, capture_output=True
         )
         t_demo = time.perf_counter() - t0
+        c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        demo_cpu = (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime)
 
     result = {
         **info.finish(),
@@ -110,12 +121,14 @@ def main() -> int:
         "virtual_steps_per_s": n / t_virtual,
         "master_no_control_steps_per_s": n / t_master_free,
         "fmpy_simulate_fmu_steps_per_s": n / t_fmpy,
-        "overhead_ratio_master_vs_simulate_fmu": t_master_free / t_fmpy,
-        "overhead_ratio_sil_vs_simulate_fmu": t_sil / t_fmpy,
+        "overhead_ratio_master_vs_simulate_fmu": free_ratio,
+        "overhead_ratio_sil_vs_simulate_fmu": sil_ratio,
         "demo_wall_s": t_demo,
+        "demo_cpu_s": demo_cpu,
         "demo_command": "unstick demo --no-progress" + (" --transport sil --no-plot" * args.quick),
         "repeat": repeat,
-        "note": "process CPU time, best of --repeat runs (virtual: one run); demo: wall time",
+        "note": "process CPU time, best of --repeat interleaved rounds (virtual: one run); "
+        "ratios: medians of the per-round ratios; demo: wall time and the child's CPU time",
     }
     for key, value in result.items():
         print(f"{key}: {value:.4g}" if isinstance(value, float) else f"{key}: {value}")

@@ -34,24 +34,34 @@ DOC = ROOT / "docs" / "performance.md"
 TIMEOUT_S = 300.0
 WORKERS = 2
 OUTPUT_OPTIONS = ("--out", "--json")
-_COMMAND = re.compile(r"^(?:[A-Z_][A-Z0-9_]*=\S*\s+)*(?:scripts/with-vcan\s+)?python bench/\S")
-_INLINE = re.compile(r"(?<!`)`([^`\n]+)`(?!`)")
+_COMMAND = re.compile(
+    r"^(?:[A-Z_][A-Z0-9_]*=\S*\s+)*(?:scripts/with-vcan\s+)?python bench/[\w.-]+\.py(?:\s|$)"
+)
+_INLINE = re.compile(r"(?<!`)`([^`]+)`(?!`)")
 _BENCH_PATH = re.compile(r"(?<![\w/.])bench/[\w./-]*[\w]")
 
 
 def commands_in(text: str) -> list[str]:
     """The commands of a performance document, in order, each once (module docstring)."""
-    found: list[str] = []
+    candidates: list[str] = []
+    prose: list[str] = []
     fenced = False
     for line in text.splitlines():
         if line.lstrip().startswith("```"):
+            if not fenced:  # a code block starts: the prose before it ends
+                candidates += _INLINE.findall("\n".join(prose))
+                prose = []
             fenced = not fenced
-            continue
-        candidates = [line.strip()] if fenced else _INLINE.findall(line)
-        for cand in candidates:
-            cand = " ".join(cand.split())
-            if _COMMAND.match(cand) and cand not in found:
-                found.append(cand)
+        elif fenced:
+            candidates.append(line.strip())
+        else:
+            prose.append(line)
+    candidates += _INLINE.findall("\n".join(prose))
+    found: list[str] = []
+    for cand in candidates:
+        cand = " ".join(cand.split())  # a code span may wrap over lines
+        if _COMMAND.match(cand) and cand not in found:
+            found.append(cand)
     return found
 
 
@@ -100,6 +110,22 @@ def invocation(command: str, tmp: Path) -> Invocation:
     return Invocation([sys.executable, *args, "--quick"], env, ROOT / args[0])
 
 
+def run_key(inv: Invocation) -> tuple[str, ...]:
+    """What a run depends on: argv and env without the output files (so the index's bare
+    ``python bench/x.py`` and the section's ``python bench/x.py --json F`` run once)."""
+    argv, skip = [], False
+    for word in inv.argv:
+        if skip:
+            skip = False
+            continue
+        opt, eq, _ = word.partition("=")
+        if opt in OUTPUT_OPTIONS:
+            skip = not eq
+            continue
+        argv.append(word)
+    return (*argv, *sorted(f"{k}={v}" for k, v in inv.env.items()))
+
+
 @dataclass(frozen=True)
 class Outcome:
     returncode: int | None  # None: timed out
@@ -134,16 +160,18 @@ COMMANDS = commands_in(DOC_TEXT)
 @pytest.fixture(scope="module")
 def outcomes(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Outcome]]:
     """Every command of the document run once with --quick, two at a time."""
-    runnable: dict[str, Invocation] = {}
+    keys: dict[str, tuple[str, ...]] = {}
+    runnable: dict[tuple[str, ...], Invocation] = {}
     for i, cmd in enumerate(COMMANDS):
         inv = invocation(cmd, tmp_path_factory.mktemp(f"cmd{i}"))
         if inv.script.is_file():
-            runnable[cmd] = inv
+            keys[cmd] = run_key(inv)
+            runnable.setdefault(keys[cmd], inv)
     with ThreadPoolExecutor(max_workers=WORKERS) as pool:
-        results = dict(zip(runnable, pool.map(_run, runnable.values()), strict=True))
-    yield results
-    for cmd, res in sorted(results.items(), key=lambda kv: -kv[1].seconds):
-        print(f"{res.seconds:6.1f} s  {cmd} --quick")
+        by_key = dict(zip(runnable, pool.map(_run, runnable.values()), strict=True))
+    yield {cmd: by_key[key] for cmd, key in keys.items()}
+    for key, res in sorted(by_key.items(), key=lambda kv: -kv[1].seconds):
+        print(f"{res.seconds:6.1f} s  {' '.join(key[1:])}")
 
 
 def test_the_document_names_commands() -> None:
@@ -177,7 +205,8 @@ def test_command_runs_quick(command: str, outcomes: dict[str, Outcome]) -> None:
 SAMPLE = """\
 # Title
 ## A
-Run `python bench/a.py --steps 5 --out bench/results/a.json` and `pytest -x` (not a command).
+Run `python bench/a.py --steps 5
+--out bench/results/a.json` and `pytest -x` (not a command).
 ## B
 ```
 python bench/b.py --json=bench/results/b.json
@@ -185,7 +214,7 @@ UNSTICK_X=1 scripts/with-vcan python bench/c.py
 valgrind ./x
 ```
 ## C
-Only prose, `unstick demo` and bench/missing.c.
+Only prose, `unstick demo`, `python bench/<name>.py …` and bench/missing.c.
 """
 
 
@@ -214,6 +243,14 @@ def test_invocation_redirects_outputs_and_adds_quick(tmp_path: Path) -> None:
     assert b.argv[-2:] == [f"--json={tmp_path / 'b.json'}", "--quick"]
     assert c.env == {"UNSTICK_X": "1"} and c.argv[1] == "bench/c.py"
     assert c.script == ROOT / "bench" / "c.py"
+
+
+def test_runs_differing_only_in_output_files_are_one_run(tmp_path: Path) -> None:
+    bare = invocation("python bench/a.py --steps 5", tmp_path)
+    out = invocation("python bench/a.py --steps 5 --out bench/results/a.json", tmp_path)
+    eq = invocation("python bench/a.py --json=x.json --steps 5", tmp_path)
+    assert run_key(bare) == run_key(out) == run_key(eq)
+    assert run_key(bare) != run_key(invocation("python bench/a.py --steps 6", tmp_path))
 
 
 def test_a_failing_or_missing_command_is_caught(tmp_path: Path) -> None:
