@@ -45,18 +45,23 @@ def commands_in(text: str) -> list[str]:
     """The commands of a performance document, in order, each once (module docstring)."""
     candidates: list[str] = []
     prose: list[str] = []
+
+    def flush() -> None:  # code spans may wrap over lines, never over a paragraph
+        for para in re.split(r"\n\s*\n", "\n".join(prose)):
+            candidates.extend(_INLINE.findall(para))
+        prose.clear()
+
     fenced = False
     for line in text.splitlines():
         if line.lstrip().startswith("```"):
             if not fenced:  # a code block starts: the prose before it ends
-                candidates += _INLINE.findall("\n".join(prose))
-                prose = []
+                flush()
             fenced = not fenced
         elif fenced:
             candidates.append(line.strip())
         else:
             prose.append(line)
-    candidates += _INLINE.findall("\n".join(prose))
+    flush()
     found: list[str] = []
     for cand in candidates:
         cand = " ".join(cand.split())  # a code span may wrap over lines
@@ -214,7 +219,9 @@ UNSTICK_X=1 scripts/with-vcan python bench/c.py
 valgrind ./x
 ```
 ## C
-Only prose, `unstick demo`, `python bench/<name>.py …` and bench/missing.c.
+Only prose, `unstick demo`, `python bench/<name>.py …` and bench/missing.c; a stray ` here
+
+must not pair with a later one: `python bench/d.py`.
 """
 
 
@@ -223,12 +230,14 @@ def test_convention_extracts_inline_and_fenced_commands() -> None:
         "python bench/a.py --steps 5 --out bench/results/a.json",
         "python bench/b.py --json=bench/results/b.json",
         "UNSTICK_X=1 scripts/with-vcan python bench/c.py",
+        "python bench/d.py",
     ]
-    assert sections_without_command(SAMPLE) == ["C"]
+    assert sections_without_command(SAMPLE.replace("`python bench/d.py`", "")) == ["C"]
     assert bench_paths_in(SAMPLE) == [
         "bench/a.py",
         "bench/b.py",
         "bench/c.py",
+        "bench/d.py",
         "bench/missing.c",
         "bench/results/a.json",
         "bench/results/b.json",
@@ -236,7 +245,7 @@ def test_convention_extracts_inline_and_fenced_commands() -> None:
 
 
 def test_invocation_redirects_outputs_and_adds_quick(tmp_path: Path) -> None:
-    a, b, c = (invocation(cmd, tmp_path) for cmd in commands_in(SAMPLE))
+    a, b, c, _ = (invocation(cmd, tmp_path) for cmd in commands_in(SAMPLE))
     assert a.argv == [
         sys.executable, "bench/a.py", "--steps", "5", "--out", str(tmp_path / "a.json"), "--quick"
     ]  # fmt: skip
