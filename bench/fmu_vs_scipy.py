@@ -8,7 +8,8 @@ Three ways to the same four stuck positions:
 - scipy DOP853 at rtol 1e-8, 1e-10, 1e-12 (atol = rtol/100): its cost grows with the number of
   events (one solve_ivp per slip segment) and the tolerance (right-hand-side evaluations);
 - the FMI 2.0 FMU through fmpy sampled at h = 1, 0.1, 0.01, 0.001: exact at any h, its cost grows
-  with T/h (one doStep + one outputs() per step);
+  with T/h (per step one doStep and one get per type, ``Plant.step_sample``, as in the master;
+  at h = 0.01 also through the general ``do_step`` + ``outputs()``);
 - the FMI 3.0 FMU with early return at h = 100 s: one doStep per friction event (the FMU stops
   at the stick instant), so its cost, like scipy's, grows with the events.
 
@@ -93,8 +94,31 @@ def scipy_sequence(rtol: float) -> Outcome:
     return sticks, time.process_time() - t0, {"solve_ivp_calls": segments, "rhs_evaluations": nfev}
 
 
+def _fmu_sequence(plant: Plant, h: float) -> Outcome:
+    """Step ``plant`` by h (or to its next event) through the master's hot path
+    (``Plant.step_sample``: one doStep, one get per type), the impulse at the stick sample."""
+    sticks: list[float] = []
+    t0 = time.process_time()
+    plant.set_inputs(w=W)
+    n_seen = steps = 0
+    while len(sticks) < N_STICKS:
+        x, _v, _stuck, _mode, stick_events = plant.step_sample(plant.time, h)
+        steps += 1
+        if stick_events > n_seen:
+            n_seen = stick_events
+            sticks.append(x)
+            plant.apply_impulse(impulse(x))
+    return sticks, time.process_time() - t0, {"do_steps": steps}
+
+
 def fmu2_sequence(h: float) -> Outcome:
-    """The FMI 2.0 FMU sampled at h: doStep + outputs() per step, the impulse at the sample."""
+    """The FMI 2.0 FMU sampled at h."""
+    with Plant(parameters={"x_start": 2.5}) as plant:
+        return _fmu_sequence(plant, h)
+
+
+def fmu2_general_api(h: float) -> Outcome:
+    """The same through the general API: ``do_step`` + ``outputs()`` (a PlantOutputs per step)."""
     sticks: list[float] = []
     with Plant(parameters={"x_start": 2.5}) as plant:
         t0 = time.process_time()
@@ -113,20 +137,8 @@ def fmu2_sequence(h: float) -> Outcome:
 
 def fmu3_sequence(h: float) -> Outcome:
     """The FMI 3.0 FMU with early return: doStep towards t + h stops at every friction event."""
-    sticks: list[float] = []
     with Plant(fmi_version=3, early_return=True, parameters={"x_start": 2.5}) as plant:
-        t0 = time.process_time()
-        plant.set_inputs(w=W)
-        n_seen = steps = 0
-        while len(sticks) < N_STICKS:
-            plant.do_step(plant.time, h)
-            steps += 1
-            out = plant.outputs()
-            if out.stick_events > n_seen:
-                n_seen = out.stick_events
-                sticks.append(out.x)
-                plant.apply_impulse(impulse(out.x))
-        return sticks, time.process_time() - t0, {"do_steps": steps}
+        return _fmu_sequence(plant, h)
 
 
 def variants(quick: bool) -> list[tuple[str, Callable[[], Outcome]]]:
@@ -135,6 +147,7 @@ def variants(quick: bool) -> list[tuple[str, Callable[[], Outcome]]]:
     ]
     for h in (1.0, 0.1, 0.01) if quick else (1.0, 0.1, 0.01, 0.001):
         out.append((f"FMI 2.0 FMU, h={h:g}", lambda h=h: fmu2_sequence(h)))
+    out.append(("FMI 2.0 FMU, h=0.01, do_step + outputs()", lambda: fmu2_general_api(0.01)))
     out.append(("FMI 3.0 FMU early return, h=100", lambda: fmu3_sequence(100.0)))
     return out
 
@@ -175,7 +188,12 @@ def main() -> int:
     scipy12 = "scipy DOP853 rtol=1e-12"
     ratios = {
         f"{a} / {scipy12}": paired(a, scipy12)
-        for a in ("FMI 2.0 FMU, h=0.01", "FMI 2.0 FMU, h=0.1", "FMI 3.0 FMU early return, h=100")
+        for a in (
+            "FMI 2.0 FMU, h=0.01",
+            "FMI 2.0 FMU, h=0.01, do_step + outputs()",
+            "FMI 2.0 FMU, h=0.1",
+            "FMI 3.0 FMU early return, h=100",
+        )
     }
     for k, v in ratios.items():
         print(f"CPU-time ratio {k}: {v:.2f}")
