@@ -425,6 +425,9 @@ def build_parser() -> argparse.ArgumentParser:
     from unstick.compare.cli import register as register_compare
 
     register_compare(sub)
+    from unstick.sweep.cli import register as register_sweep  # the sweep subcommand's hook
+
+    register_sweep(sub)
     return parser
 
 

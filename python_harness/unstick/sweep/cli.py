@@ -1,0 +1,173 @@
+"""The ``unstick sweep`` subcommand (registered in ``unstick.cli`` by :func:`register`).
+Dask is imported only when a sweep runs."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING, TextIO
+
+from unstick.errors import shorten
+
+if TYPE_CHECKING:
+    from unstick.sweep.runner import SweepStats
+    from unstick.sweep.spec import SweepSpec
+
+
+class RunsBar:
+    """``(done, total)`` → one line on stderr: runs done/total, runs/s and the ETA of this
+    invocation's runs; redrawn at most every ``interval_s``. A no-op unless ``enabled``."""
+
+    def __init__(
+        self, label: str, enabled: bool, stream: TextIO | None = None, interval_s: float = 0.2
+    ) -> None:
+        self._label, self._enabled = label, enabled
+        self._stream = stream if stream is not None else sys.stderr
+        self._interval = interval_s
+        self._start: float | None = None
+        self._first = 0
+        self._last = -1.0
+        self._drawn = False
+
+    def __call__(self, done: int, total: int) -> None:
+        if not self._enabled:
+            return
+        now = time.perf_counter()
+        if self._start is None:
+            self._start, self._first = now, done
+        if done < total and now - self._last < self._interval:
+            return
+        self._last = now
+        elapsed = now - self._start
+        rate = (done - self._first) / elapsed if elapsed > 0 else 0.0
+        eta = f"{(total - done) / rate:5.0f} s" if rate > 0 else "    ? s"
+        frac = done / total if total else 1.0
+        bar = "#" * round(frac * 24) + "-" * (24 - round(frac * 24))
+        self._stream.write(
+            f"\r{self._label} [{bar}] {done}/{total} runs  {rate:7.1f} runs/s  ETA {eta}"
+        )
+        self._stream.flush()
+        self._drawn = True
+
+    def close(self) -> None:
+        if self._enabled and self._drawn:
+            self._stream.write("\n")
+            self._stream.flush()
+            self._drawn = False
+
+
+def _cmd(args: argparse.Namespace) -> int:
+    from unstick.progress import default_enabled
+    from unstick.sweep.runner import run_sweep
+    from unstick.sweep.spec import load_sweep
+
+    spec = load_sweep(args.sweep)
+    out = Path(args.sweep_out) if args.sweep_out else Path("out") / f"sweep-{spec.name}"
+    show = default_enabled() if args.progress is None else args.progress
+    bar = RunsBar(f"sweep {shorten(spec.name, 24)}", show)
+
+    def on_start(sweep: SweepSpec, stats: SweepStats) -> None:
+        where = "local cluster" if stats.scheduler == "local" else f"scheduler {stats.scheduler}"
+        line = (
+            f"sweep {sweep.name}: {sweep.n_runs} runs in {sweep.n_chunks} chunks on "
+            f"{stats.workers} Dask worker(s), {where}"
+        )
+        if stats.dashboard:
+            line += f"; dashboard {stats.dashboard}"
+        print(line, file=sys.stderr, flush=True)
+
+    try:
+        table = run_sweep(
+            spec,
+            out_dir=out,
+            resume=args.resume,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            progress=bar,
+            maps=args.maps,
+            on_start=on_start,
+        )
+    finally:
+        bar.close()
+    import json
+
+    totals = json.loads((out / "sweep.json").read_text(encoding="utf-8"))
+    rate = totals["runs_per_s"]
+    print(
+        f"sweep {spec.name}: {totals['runs']} runs ({totals['runs_executed']} run now, "
+        f"{totals['chunks_resumed']} chunk(s) resumed), {totals['converged']} converged, "
+        f"{totals['failed']} failed"
+        + (f", {rate:.1f} runs/s" if rate else "")
+    )
+    maps = [f for f in totals["files"] if f.endswith(".png")]
+    print(f"wrote {out / 'sweep.parquet'}, sweep.json and {len(maps)} map(s) ({len(table)} rows)")
+    return 0
+
+
+def _workers(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of workers, got {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"expected at least 1 worker, got {text!r}")
+    return n
+
+
+def _epilog() -> str:
+    from unstick.sweep.spec import shipped_sweeps
+
+    names = ", ".join(shipped_sweeps()) or "none installed"
+    return (
+        f"Shipped studies: {names}. Files in DIR: chunks/ (one Parquet file per finished "
+        "chunk), sweep.parquet (one row per run: run, seed, the axes, the outcome), sweep.json "
+        "(totals), and the heat maps (PNG). The sweep file format is in docs/spec.md §7."
+    )
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add ``sweep`` to the ``unstick`` subcommands."""
+    p = sub.add_parser(
+        "sweep",
+        help="run a robustness sweep (many closed-loop runs) on Dask",
+        description="Run every run of a sweep file (or a shipped study) on a Dask cluster — "
+        "a local one by default — and write the results table, totals and heat maps.",
+        epilog_fn=_epilog,
+    )
+    p.add_argument("sweep", metavar="SWEEP", help="a shipped study name or a sweep file (TOML)")
+    p.add_argument(
+        "--out",
+        dest="sweep_out",
+        metavar="DIR",
+        help="output directory (default: out/sweep-<name>)",
+    )
+    p.add_argument(
+        "--workers",
+        type=_workers,
+        metavar="N",
+        help="worker processes of the local cluster (default: one per core)",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run on the existing Dask cluster at this scheduler, e.g. tcp://HOST:8786 "
+        "(default: $DASK_SCHEDULER_ADDRESS, else a local cluster)",
+    )
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help="skip the chunks an interrupted run of the same sweep finished in DIR",
+    )
+    p.add_argument("--no-maps", dest="maps", action="store_false", help="write no heat maps")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument(
+        "--progress",
+        dest="progress",
+        action="store_true",
+        default=None,
+        help="show the progress bar (default: only when stderr is a terminal)",
+    )
+    g.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
+    p.set_defaults(func=_cmd)

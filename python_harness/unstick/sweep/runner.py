@@ -1,0 +1,325 @@
+"""Running a sweep on Dask: the runs of a :class:`~unstick.sweep.spec.SweepSpec` go in chunks to
+a ``dask.distributed`` cluster — a ``LocalCluster`` of one single-threaded worker process per
+core by default, or an existing cluster (``scheduler``, ``$DASK_SCHEDULER_ADDRESS``). Each
+worker thread keeps one :class:`~unstick.sweep.outcome.RunWorker` (one extracted FMU, one plant
+reset between runs) for the whole sweep. A run that raises is a failed row with its message; a
+worker that dies has its chunk rescheduled by Dask (``distributed.scheduler.allowed-failures``).
+Finished chunks go to the :class:`~unstick.sweep.store.ChunkStore` as they arrive.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.util
+import logging
+import os
+import tempfile
+import threading
+import time
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from unstick.errors import UserError, quote, shorten
+from unstick.scenario import Scenario
+from unstick.sweep.spec import SweepSpec, load_sweep, sweep_from_dict
+
+if TYPE_CHECKING:
+    import pandas as pd
+    from distributed import Client
+
+__all__ = ["ChunkJob", "ChunkResult", "SCHEDULER_ENV", "connect", "run_chunk", "run_sweep"]
+
+#: The environment variable naming an existing Dask scheduler (Dask's own name for it).
+SCHEDULER_ENV = "DASK_SCHEDULER_ADDRESS"
+#: Longest error message kept in a failed run's row.
+ERROR_LIMIT = 300
+
+#: ``progress(done_runs, total_runs)``, called as chunks finish.
+Progress = Callable[[int, int], None]
+
+
+@dataclass(frozen=True)
+class ChunkJob:
+    """What a worker needs to run one chunk: the base scenario, how to run it, and for each
+    run its index and the values of the axes."""
+
+    index: int
+    base: Scenario
+    transport: str
+    fmi: int
+    runs: Sequence[int]
+    values: Mapping[str, Sequence[Any]]
+
+
+@dataclass(frozen=True)
+class ChunkResult:
+    """The outcome rows of one chunk (column → values), with where and how long it ran."""
+
+    index: int
+    outcomes: dict[str, list[Any]]
+    compute_s: float
+    worker: str
+
+
+_LOCAL = threading.local()
+
+
+def _run_worker(fmi: int, transport: str) -> Any:
+    """This thread's RunWorker for (fmi, transport), made once and reused by every chunk."""
+    from unstick.sweep.outcome import RunWorker
+
+    cache: dict[tuple[int, str], Any] = _LOCAL.__dict__.setdefault("workers", {})
+    key = (fmi, transport)
+    if key not in cache:
+        cache[key] = RunWorker(fmi=fmi, transport=transport)
+    return cache[key]
+
+
+def _failed_row(message: str) -> dict[str, Any]:
+    from unstick.sweep.outcome import OUTCOME_COLUMNS
+
+    row: dict[str, Any] = dict.fromkeys(OUTCOME_COLUMNS)
+    row["error"] = shorten(message, ERROR_LIMIT)
+    return row
+
+
+def run_chunk(job: ChunkJob) -> ChunkResult:
+    """Run one chunk on this worker (the task Dask schedules). Never raises for a run: a run
+    that raises anything is recorded as failed with its message."""
+    from unstick.sweep.outcome import OUTCOME_COLUMNS
+
+    start = time.perf_counter()
+    worker = _run_worker(job.fmi, job.transport)
+    outcomes: dict[str, list[Any]] = {name: [] for name in OUTCOME_COLUMNS}
+    for i in range(len(job.runs)):
+        overrides = {name: col[i] for name, col in job.values.items()}
+        try:
+            row = worker.run(job.base, overrides)
+        except Exception as exc:  # a run must not stop the sweep: recorded, with its type
+            row = _failed_row(f"{type(exc).__name__}: {exc}")
+        for name in OUTCOME_COLUMNS:
+            outcomes[name].append(row.get(name))
+    return ChunkResult(job.index, outcomes, time.perf_counter() - start, _worker_name())
+
+
+def _worker_name() -> str:
+    try:
+        from distributed import get_worker
+
+        return str(get_worker().address)
+    except (ImportError, ValueError):
+        return f"pid {os.getpid()}"
+
+
+# ---- the cluster --------------------------------------------------------------------------
+@contextlib.contextmanager
+def connect(scheduler: str | None = None, workers: int | None = None) -> Iterator[Client]:
+    """A Dask client: of the cluster at ``scheduler`` (or ``$DASK_SCHEDULER_ADDRESS``), else of
+    a new LocalCluster with ``workers`` single-threaded worker processes (default: one per
+    core), closed at the end. UserError when the scheduler cannot be reached."""
+    from distributed import Client, LocalCluster
+
+    address = scheduler or os.environ.get(SCHEDULER_ENV) or None
+    if address is not None:
+        try:
+            client = Client(address, timeout="10s")
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise UserError(
+                f"--scheduler {quote(address)}: cannot reach a Dask scheduler "
+                f"({shorten(str(exc) or type(exc).__name__, 160)})"
+            ) from None
+        with client:
+            yield client
+        return
+    n = workers if workers is not None else (os.cpu_count() or 1)
+    if n < 1:
+        raise UserError(f"--workers must be at least 1, got {n}")
+    dashboard = ":0" if importlib.util.find_spec("bokeh") is not None else None
+    cluster = LocalCluster(
+        n_workers=n,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=dashboard,
+        silence_logs=logging.ERROR,
+        # the workers' temporary files (extracted FMUs) go where this process puts its own
+        env={"TMPDIR": tempfile.gettempdir()},
+    )
+    try:
+        with Client(cluster) as client:
+            yield client
+    finally:
+        cluster.close()
+
+
+def dashboard_link(client: Client) -> str | None:
+    """The Dask dashboard's address, when the scheduler runs one (a LocalCluster does when
+    bokeh is installed)."""
+    from distributed import LocalCluster
+
+    if isinstance(client.cluster, LocalCluster) and importlib.util.find_spec("bokeh") is None:
+        return None
+    try:
+        services = client.scheduler_info().get("services", {})
+    except Exception:  # an old or unusual scheduler: no link, not an error
+        return None
+    return str(client.dashboard_link) if "dashboard" in services else None
+
+
+def _n_workers(client: Client) -> int:
+    return len(client.scheduler_info().get("workers", {}))
+
+
+# ---- one sweep ----------------------------------------------------------------------------
+def resolve(spec: SweepSpec | str | Path | Mapping[str, Any]) -> SweepSpec:
+    """A SweepSpec from a spec, a shipped study name, a sweep file, or a parsed document."""
+    if isinstance(spec, SweepSpec):
+        return spec
+    if isinstance(spec, Mapping):
+        return sweep_from_dict(str(spec.get("name", "sweep")), {
+            k: v for k, v in spec.items() if k != "name"
+        }, "sweep", Path.cwd())
+    return load_sweep(spec)
+
+
+def _jobs(spec: SweepSpec, pending: Sequence[int]) -> Iterator[ChunkJob]:
+    columns = spec.columns()
+    for index in pending:
+        start, stop = spec.chunk_bounds(index)
+        yield ChunkJob(
+            index=index,
+            base=spec.base,
+            transport=spec.transport,
+            fmi=spec.fmi,
+            runs=range(start, stop),
+            values={name: col[start:stop].tolist() for name, col in columns.items()},
+        )
+
+
+@dataclass
+class SweepStats:
+    """What one invocation did: runs executed, chunks resumed, time, workers."""
+
+    runs_executed: int = 0
+    chunks_executed: int = 0
+    chunks_resumed: int = 0
+    wall_s: float = 0.0
+    compute_s: float = 0.0
+    workers: int = 0
+    scheduler: str = "local"
+    dashboard: str | None = None
+    chunks_per_worker: dict[str, int] = field(default_factory=dict)
+
+
+def execute(
+    spec: SweepSpec,
+    client: Client,
+    pending: Sequence[int],
+    on_chunk: Callable[[ChunkResult], None],
+    progress: Progress | None = None,
+    done_runs: int = 0,
+) -> SweepStats:
+    """Submit the ``pending`` chunks of ``spec`` to ``client`` and hand each result to
+    ``on_chunk`` as it finishes. UserError when Dask gives a chunk up (its workers kept
+    dying) or a worker cannot run it."""
+    from distributed import as_completed
+
+    stats = SweepStats(workers=_n_workers(client))
+    total = spec.n_runs
+    start = time.perf_counter()
+    prefix = f"unstick-sweep-{spec.spec_hash()[:12]}"
+    futures = [
+        client.submit(run_chunk, job, key=f"{prefix}-{job.index}", pure=False)
+        for job in _jobs(spec, pending)
+    ]
+    if progress is not None:
+        progress(done_runs, total)
+    try:
+        for future in as_completed(futures):
+            try:
+                result: ChunkResult = future.result()
+            except Exception as exc:
+                raise UserError(
+                    f"sweep chunk {future.key.rsplit('-', 1)[-1]} failed on the cluster: "
+                    f"{type(exc).__name__}: {shorten(str(exc), 200)}"
+                ) from None
+            on_chunk(result)
+            n = len(next(iter(result.outcomes.values()), []))
+            stats.runs_executed += n
+            stats.chunks_executed += 1
+            stats.compute_s += result.compute_s
+            per = stats.chunks_per_worker
+            per[result.worker] = per.get(result.worker, 0) + 1
+            done_runs += n
+            if progress is not None:
+                progress(done_runs, total)
+            future.release()
+    finally:
+        for f in futures:
+            f.cancel()
+    stats.wall_s = time.perf_counter() - start
+    return stats
+
+
+def run_sweep(
+    spec: SweepSpec | str | Path | Mapping[str, Any],
+    client: Client | None = None,
+    *,
+    out_dir: str | Path | None = None,
+    resume: bool = False,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    progress: Progress | None = None,
+    maps: bool = True,
+    on_start: Callable[[SweepSpec, SweepStats], None] | None = None,
+) -> pd.DataFrame:
+    """Run a sweep and return its table (pandas; one row per run: ``run``, ``seed``, the axes,
+    the outcome columns).
+
+    ``spec``: a :class:`SweepSpec`, a shipped study name, a sweep file, or a parsed sweep
+    document (a mapping). ``client``: a ``distributed.Client`` to run on; without one, the
+    cluster at ``scheduler`` (or ``$DASK_SCHEDULER_ADDRESS``), else a LocalCluster of
+    ``workers`` processes (default one per core) for the duration of the call. ``out_dir``:
+    write the chunks, ``sweep.parquet``, ``sweep.json`` and (``maps``) the heat maps there;
+    ``resume`` skips the chunks a previous run of the same sweep finished there. Bad input
+    raises :class:`~unstick.errors.UserError`."""
+    from unstick.sweep.store import ChunkStore, MemoryStore
+
+    sweep = resolve(spec)
+    with contextlib.ExitStack() as stack:
+        store: ChunkStore | MemoryStore
+        if out_dir is not None:
+            store = stack.enter_context(ChunkStore(Path(out_dir), sweep, resume=resume))
+        else:
+            store = MemoryStore(sweep)
+        pending = store.pending()
+        done = sweep.n_runs - sum(b - a for a, b in (sweep.chunk_bounds(i) for i in pending))
+        stats = SweepStats()
+        if client is None and pending:
+            client = stack.enter_context(connect(scheduler, workers))
+        if client is not None:
+            stats.workers = _n_workers(client)
+            stats.scheduler = _scheduler_name(client, scheduler)
+            stats.dashboard = dashboard_link(client)
+        if on_start is not None:
+            on_start(sweep, stats)
+        if pending:
+            assert client is not None
+            ran = execute(sweep, client, pending, store.write, progress, done)
+            ran.scheduler, ran.dashboard = stats.scheduler, stats.dashboard
+            stats = ran
+        stats.chunks_resumed = sweep.n_chunks - len(pending)
+        table = store.finish(stats)
+        if maps and isinstance(store, ChunkStore):
+            store.write_maps(table)
+    return table
+
+
+def _scheduler_name(client: Client, scheduler: str | None) -> str:
+    """``local`` for a LocalCluster this call made, else the scheduler's address."""
+    from distributed import LocalCluster
+
+    if isinstance(client.cluster, LocalCluster) and not scheduler:
+        return "local"
+    return str(client.scheduler.address) if client.scheduler is not None else "unknown"
