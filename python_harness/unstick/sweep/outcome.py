@@ -1,0 +1,323 @@
+"""One sweep run's outcome, on a plant instance that a worker process keeps between runs.
+
+A :class:`RunWorker` holds one plant FMU instance (:class:`unstick.plant.Plant`) for its whole
+life and gives every run a fresh start with ``fmiXReset`` and the run's parameters
+(:meth:`Plant.reset`), so the fixed cost of a run is a reset, not an unzip and an instantiation.
+Each run co-simulates the scenario exactly as ``unstick run`` does — by default event-driven on
+the FMI 3.0 FMU (:mod:`unstick.event_master`'s loop: the controller fires at the stick instant),
+with ``fmi=2`` sampled on t_n = n·h (:mod:`unstick.master`) — and keeps only running counters,
+never the per-step rows::
+
+    worker = RunWorker()                      # FMI 3.0, event-driven, transport sil
+    base = load_scenario("paper-spring-disturbed")
+    row = worker.run(base, {"w_amplitude": 0.2, "w_omega": 3.0})
+    row["converged"], row["max_ratio"], row["q"]
+
+The row has the columns of :data:`OUTCOME_COLUMNS`:
+
+- ``converged``: stuck at the end within the tolerance band of r (``RunResult.converged``);
+- ``impulses``: impulses delivered to the plant; ``stick_events``: the FMU's stick counter;
+- ``final_error``: |x - r| at the end (m);
+- ``time_to_band``: the time (s) from which on every recorded point (grid points, and with
+  FMI 3.0 the event instants) lies within the band |x - r| ≤ max(tolerance, 1e-9); NaN if the
+  run ends outside it;
+- ``max_ratio``: the largest contraction ratio |xi_{i+1} - r| / |xi_i - r| of successive stuck
+  positions (``RunResult.contraction_ratios``; NaN with fewer than two stuck positions);
+- ``q``: the theorem's q = alpha0/(alpha - alpha0) for the run's parameters where the theorem
+  applies (``Scenario.theorem_bound``: r = x0 = D = b = 0, alpha0 < alpha/2; it does not look
+  at the controller's estimates), else NaN;
+- ``refused``: impulses the actuator limit refused; ``missed``: unanswered samples;
+- ``error``: None, or the one-line message of a run that failed (a bad override, parameters the
+  controller core or the FMU refuses: :class:`UserError` / :class:`PlantError`); then the
+  counts are None (null), the floats NaN and ``converged`` False. Such runs never raise.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+
+from unstick.backends import Backend, make_backend, parse_transport
+from unstick.errors import UserError
+from unstick.master import LOCKSTEP_TIMEOUT_S, SilenceWatch, plant_error_message
+from unstick.plant import Plant, PlantError, PlantOutputs
+from unstick.scenario import Scenario, Value
+
+__all__ = ["OUTCOME_COLUMNS", "RunWorker", "failed_outcome", "shared_worker"]
+
+#: Outcome columns of a sweep run, in order: name -> type, as pyarrow type aliases
+#: (``pyarrow.type_for_alias``; ``bool``, ``int64``, ``float64`` are numpy dtypes too). The
+#: int64 columns are null for a failed run, ``error`` is null for a run that did not fail.
+OUTCOME_COLUMNS: dict[str, str] = {
+    "converged": "bool",
+    "impulses": "int64",
+    "stick_events": "int64",
+    "final_error": "float64",
+    "time_to_band": "float64",
+    "max_ratio": "float64",
+    "q": "float64",
+    "refused": "int64",
+    "missed": "int64",
+    "error": "string",
+}
+
+#: The narrowest band the outcome counts as "in the band" (as ``RunResult.converged``).
+MIN_BAND = 1e-9
+
+
+def failed_outcome(message: str) -> dict[str, object]:
+    """The row of a run that failed with ``message``."""
+    nan = math.nan
+    return {
+        "converged": False,
+        "impulses": None,
+        "stick_events": None,
+        "final_error": nan,
+        "time_to_band": nan,
+        "max_ratio": nan,
+        "q": nan,
+        "refused": None,
+        "missed": None,
+        "error": message,
+    }
+
+
+class _Tally:
+    """The running outcome of one run: fed every recorded point (time, outputs, impulse
+    delivered in the step that led there), it keeps counters and the last stuck position only.
+
+    Stuck episodes are those of ``RunResult.stuck_positions``: a point starts one when it is
+    stuck and the previous point was not, or an impulse was delivered in its step, or the
+    position changed; the initial point (t = 0) never does."""
+
+    def __init__(self, setpoint: float, band: float) -> None:
+        self.r, self.band = setpoint, band
+        self.impulses = 0
+        self.prev_stuck = False
+        self.prev_x = math.nan
+        self.xi: float | None = None  # the last stuck position
+        self.max_ratio = math.nan
+        self.entered: float | None = None  # start of the current stay in the band
+        self.x, self.stuck = math.nan, False
+
+    def initial(self, o: PlantOutputs) -> None:
+        self.x, self.prev_x, self.prev_stuck, self.stuck = o.x, o.x, False, o.stuck
+        self._band(0.0, o.x)
+
+    def point(self, t: float, o: PlantOutputs, delivered: float) -> None:
+        x, stuck = o.x, o.stuck
+        if delivered != 0.0:
+            self.impulses += 1
+        if stuck and (not self.prev_stuck or delivered != 0.0 or x != self.prev_x):
+            self._stuck_at(x)
+        self.prev_stuck, self.prev_x = stuck, x
+        self.x, self.stuck = x, stuck
+        self._band(t, x)
+
+    def _stuck_at(self, x: float) -> None:
+        if self.xi is not None and self.xi != self.r:
+            ratio = abs(x - self.r) / abs(self.xi - self.r)
+            if not ratio <= self.max_ratio:  # also replaces the initial NaN
+                self.max_ratio = ratio
+        self.xi = x
+
+    def _band(self, t: float, x: float) -> None:
+        if abs(x - self.r) <= self.band:
+            if self.entered is None:
+                self.entered = t
+        else:
+            self.entered = None
+
+
+class RunWorker:
+    """Runs scenarios on one plant instance kept for the worker's life (module docstring).
+
+    ``fmi``: 3 (default; event-driven unless ``sample_only``) or 2 (sampled); ``transport``: as
+    ``unstick run --transport`` (``sil`` by default; a CAN transport builds its backend per
+    run); ``step``: a communication step (s) replacing the scenarios' own, e.g. the stop time
+    for an event-driven sweep whose controller needs no periodic samples (no dwell, no
+    retries); None keeps the scenario's. Not thread-safe: one worker per thread or process."""
+
+    def __init__(
+        self,
+        fmi: int = 3,
+        transport: str = "sil",
+        *,
+        step: float | None = None,
+        sample_only: bool = False,
+    ) -> None:
+        if fmi not in (2, 3):
+            raise UserError(f"fmi must be 2 or 3, not {fmi!r}")
+        self.fmi = fmi
+        self.transport = str(parse_transport(transport))
+        self.step = step
+        self.event_driven = fmi == 3 and not sample_only
+        self._plant: Plant | None = None
+        #: fmiXDoStep calls of the last run (a diagnostic for benchmarks)
+        self.last_do_steps = 0
+        #: plant instances created so far (1 unless a failed run forced a new one)
+        self.plants_created = 0
+
+    # -- the plant kept between runs ------------------------------------------------------------
+
+    def _plant_for(self, parameters: Mapping[str, float]) -> Plant:
+        """The worker's plant, reset to ``parameters`` (created on first use)."""
+        if self._plant is None:
+            self.plants_created += 1
+            self._plant = Plant(
+                fmi_version=self.fmi, early_return=self.event_driven, parameters=parameters
+            )
+        else:
+            self._plant.reset(parameters)
+        return self._plant
+
+    def close(self) -> None:
+        """Free the plant instance (a later run creates a new one)."""
+        plant, self._plant = self._plant, None
+        if plant is not None:
+            plant.close()
+
+    def __enter__(self) -> RunWorker:
+        return self
+
+    def __exit__(self, *_exc: object) -> None:
+        self.close()
+
+    # -- runs ---------------------------------------------------------------------------------
+
+    def scenario(self, base: Scenario, overrides: Mapping[str, Value]) -> Scenario:
+        """The scenario of one run: ``base`` with ``overrides`` (names as ``--set``, plus
+        ``step``/``stop_time``) and the worker's step."""
+        sc = base.with_values(dict(overrides)) if overrides else base
+        if self.step is not None:
+            sc = sc.with_run_settings(self.step, None)
+        return sc
+
+    def run(self, base: Scenario, overrides: Mapping[str, Value]) -> dict[str, object]:
+        """Co-simulate ``base`` with ``overrides`` and return its outcome row; a run the
+        scenario, the controller core or the FMU refuses returns :func:`failed_outcome`."""
+        self.last_do_steps = 0
+        try:
+            sc = self.scenario(base, overrides)
+            params = sc.controller_params()
+            backend = make_backend(self.transport, params, sc.max_impulse)
+            try:
+                return self._run(sc, backend)
+            finally:
+                backend.close()
+        except PlantError as exc:
+            self.close()  # after an FMI error only reset/free are allowed: start afresh
+            return failed_outcome(plant_error_message(exc))
+        except UserError as exc:
+            return failed_outcome(str(exc))
+
+    def _run(self, sc: Scenario, backend: Backend) -> dict[str, object]:
+        tol = float(sc.controller.get("tolerance", 0.0))
+        tally = _Tally(sc.setpoint, max(tol, MIN_BAND))
+        silence = SilenceWatch(backend.transport, False)
+        plant = self._plant_for(sc.plant_parameters())
+        plant.set_inputs(u=sc.u, w=sc.w)
+        o = plant.outputs()
+        tally.initial(o)
+        if self.event_driven:
+            missed, refused = self._events(sc, plant, backend, tally, silence)
+        else:
+            missed, refused = self._sampled(sc, plant, backend, tally, silence)
+        silence.finish(sc.n_steps, missed)
+        o = plant.outputs()
+        q = sc.theorem_bound()
+        entered = math.nan if tally.entered is None else float(tally.entered)
+        return {
+            "converged": bool(o.stuck) and abs(o.x - sc.setpoint) <= tally.band,
+            "impulses": tally.impulses,
+            "stick_events": int(o.stick_events),
+            "final_error": abs(o.x - sc.setpoint),
+            "time_to_band": entered,
+            "max_ratio": tally.max_ratio,
+            "q": math.nan if q is None else q,
+            "refused": refused,
+            "missed": missed,
+            "error": None,
+        }
+
+    def _events(
+        self, sc: Scenario, plant: Plant, backend: Backend, tally: _Tally, silence: SilenceWatch
+    ) -> tuple[int, int]:
+        """The loop of :func:`unstick.event_master.cosimulate_events`, rows replaced by the
+        tally."""
+        h, n_steps = sc.step, sc.n_steps
+        missed = refused = do_steps = 0
+        pending, seq, n, t = 0.0, 0, 1, 0.0
+        while n <= n_steps:
+            delivered = 0.0
+            if pending != 0.0:
+                plant.apply_impulse(pending)
+                delivered, pending = pending, 0.0
+            t_n = n * h
+            reached, early = plant.do_step(t, t_n - t)
+            do_steps += 1
+            o = plant.outputs()
+            if early:
+                t = reached
+                tally.point(t, o, delivered)
+                if not o.stuck:
+                    continue  # breakaway, reversal, crossing x0: recorded, not offered
+            else:
+                t = t_n
+                tally.point(t, o, delivered)
+                n += 1
+            seq += 1
+            ans = backend.exchange(seq, t, o.x, o.stuck, LOCKSTEP_TIMEOUT_S)
+            if ans.missed:
+                missed += 1
+                silence.missed(0.0)
+                continue
+            silence.heard()
+            refused += int(ans.refused)
+            pending = ans.impulse
+        self.last_do_steps = do_steps
+        return missed, refused
+
+    def _sampled(
+        self, sc: Scenario, plant: Plant, backend: Backend, tally: _Tally, silence: SilenceWatch
+    ) -> tuple[int, int]:
+        """The loop of :func:`unstick.master.cosimulate` (lock-step), rows replaced by the
+        tally."""
+        h, n_steps = sc.step, sc.n_steps
+        missed = refused = 0
+        pending = 0.0
+        for n in range(1, n_steps + 1):
+            delivered = 0.0
+            if pending != 0.0:
+                plant.apply_impulse(pending)
+                delivered, pending = pending, 0.0
+            plant.do_step((n - 1) * h, h)
+            o = plant.outputs()
+            tally.point(n * h, o, delivered)
+            ans = backend.exchange(n, n * h, o.x, o.stuck, LOCKSTEP_TIMEOUT_S)
+            if ans.missed:
+                missed += 1
+                silence.missed(0.0)
+                continue
+            silence.heard()
+            refused += int(ans.refused)
+            pending = ans.impulse
+        self.last_do_steps = n_steps
+        return missed, refused
+
+
+_SHARED: dict[tuple[int, int, str, float | None, bool], RunWorker] = {}
+
+
+def shared_worker(
+    fmi: int = 3, transport: str = "sil", *, step: float | None = None, sample_only: bool = False
+) -> RunWorker:
+    """This process's :class:`RunWorker` for these settings, created on first use: what a Dask
+    task calls so that every task in a worker process reuses the same plant instance."""
+    key = (os.getpid(), fmi, transport, step, sample_only)
+    worker = _SHARED.get(key)
+    if worker is None:
+        worker = RunWorker(fmi, transport, step=step, sample_only=sample_only)
+        _SHARED[key] = worker
+    return worker
