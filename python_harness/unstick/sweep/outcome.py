@@ -135,9 +135,12 @@ class RunWorker:
 
     ``fmi``: 3 (default; event-driven unless ``sample_only``) or 2 (sampled); ``transport``: as
     ``unstick run --transport`` (``sil`` by default; a CAN transport builds its backend per
-    run); ``step``: a communication step (s) replacing the scenarios' own, e.g. the stop time
-    for an event-driven sweep whose controller needs no periodic samples (no dwell, no
-    retries); None keeps the scenario's. Not thread-safe: one worker per thread or process."""
+    run); ``step``: a communication step (s) replacing the scenarios' own; None keeps the
+    scenario's. Event-driven, a controller without dwell fires at the stick instants whatever
+    the step, so a coarse step (1 s for the paper scenarios) gives the fine step's outcome at a
+    fraction of the doSteps -- except that the grid is still where retries happen and where a
+    mass that starts inside the stuck zone is first seen (t = step). Not thread-safe: one
+    worker per thread or process."""
 
     def __init__(
         self,
