@@ -78,11 +78,9 @@ def _run_worker(fmi: int, transport: str) -> Any:
 
 
 def _failed_row(message: str) -> dict[str, Any]:
-    from unstick.sweep.outcome import OUTCOME_COLUMNS
+    from unstick.sweep.outcome import failed_outcome
 
-    row: dict[str, Any] = dict.fromkeys(OUTCOME_COLUMNS)
-    row["error"] = shorten(message, ERROR_LIMIT)
-    return row
+    return failed_outcome(shorten(message, ERROR_LIMIT))
 
 
 def run_chunk(job: ChunkJob) -> ChunkResult:

@@ -415,8 +415,8 @@ def sweep_from_dict(
 
     base_ref: str | Path = raw_base
     if raw_base not in shipped_scenarios() and folder is not None:
-        candidate = Path(raw_base)
-        base_ref = candidate if candidate.is_absolute() else folder / candidate
+        candidate = folder / raw_base  # a relative file is next to the sweep file
+        base_ref = candidate if candidate.is_file() else raw_base
     try:
         base = load_scenario(base_ref)
     except UserError as exc:
@@ -470,9 +470,12 @@ def sweep_from_dict(
         if canon in seen:
             raise UserError(f"{where_key}: the same value as axes.{seen[canon]}")
         seen[canon] = key
-        axis = _axis(where_key, key, raw)
-        _check_axis(base, where_key, axis)
-        axes.append(axis)
+        axes.append(_axis(where_key, key, raw))
+    grid = math.prod(len(a.values) for a in axes if not a.random)
+    if grid > MAX_RUNS:
+        raise UserError(f"{where}: axes: {grid} runs, more than {MAX_RUNS}")
+    for axis in axes:
+        _check_axis(base, f"{where}: axes.{axis.name}", axis)
 
     links: list[Link] = []
     for key, raw in _flatten(data.get("link", {}), f"{where}: link").items():

@@ -43,6 +43,8 @@ def _arrow_type(dtype: object) -> pa.DataType:
 
     if isinstance(dtype, pa.DataType):
         return dtype
+    if isinstance(dtype, str):  # a pyarrow alias: "bool", "int64", "float64", "string"
+        return pa.type_for_alias(dtype)
     np_dtype = np.dtype(dtype)  # type: ignore[call-overload]
     if np_dtype == np.dtype(object) or np_dtype.kind in "US":
         return pa.string()
