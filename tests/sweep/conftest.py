@@ -39,11 +39,23 @@ def dask_cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Cluster]:
         return p
 
     try:
-        start("scheduler", "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard")
+        start(
+            "scheduler", "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"
+        )
         workers = [
             start(
-                f"worker{i}", "worker", address, "--host", "127.0.0.1", "--nthreads", "1",
-                "--nworkers", "1", "--no-dashboard", "--local-directory", str(tmp),
+                f"worker{i}",
+                "worker",
+                address,
+                "--host",
+                "127.0.0.1",
+                "--nthreads",
+                "1",
+                "--nworkers",
+                "1",
+                "--no-dashboard",
+                "--local-directory",
+                str(tmp),
             )
             for i in range(2)
         ]

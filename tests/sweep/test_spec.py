@@ -9,7 +9,6 @@ import itertools
 import math
 import subprocess
 import sys
-import tomllib
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +24,7 @@ from unstick.sweep.spec import (
     load_sweep,
     shipped_sweeps,
     sweep_from_dict,
+    tomllib,
 )
 
 BASE = "paper-spring-disturbed"
@@ -92,7 +92,9 @@ v_start = {{ normal = [0.0, 0.5] }}
     assert abs(v.mean()) < 4 * 0.5 / math.sqrt(40) and 0.25 < v.std() < 0.75
     # the seed decides the draws: same seed, same runs; another seed, other draws
     again = parse(tmp_path.joinpath("s.toml").read_text(), tmp_path, "again")
-    assert all(np.array_equal(a, b) for a, b in zip(cols.values(), again.columns().values()))
+    assert all(
+        np.array_equal(a, b) for a, b in zip(cols.values(), again.columns().values(), strict=True)
+    )
     other = parse(tmp_path.joinpath("s.toml").read_text().replace("seed = 7", "seed = 8"), tmp_path)
     assert not np.array_equal(other.columns()["x_start"], cols["x_start"])
     assert other.spec_hash() != spec.spec_hash()
@@ -228,9 +230,23 @@ def test_the_cli_prints_one_line_and_exits_2(tmp_path: Path) -> None:
 
 # ---- generated documents --------------------------------------------------------------------
 _names = st.sampled_from(
-    ["m", "k", "b", "w_amplitude", "x_start", "controller.m_hat", "m_hat", "alpha0",
-     "controller.use_stuck_flag", "controller.dwell_us", "actuator.max_impulse", "step", "mass",
-     "controller.nope", ""]
+    [
+        "m",
+        "k",
+        "b",
+        "w_amplitude",
+        "x_start",
+        "controller.m_hat",
+        "m_hat",
+        "alpha0",
+        "controller.use_stuck_flag",
+        "controller.dwell_us",
+        "actuator.max_impulse",
+        "step",
+        "mass",
+        "controller.nope",
+        "",
+    ]
 )
 _scalars = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True, width=32),
@@ -263,8 +279,9 @@ _documents = st.fixed_dictionaries(
 )
 
 
-@settings(max_examples=300, deadline=None, derandomize=True,
-          suppress_health_check=[HealthCheck.too_slow])
+@settings(
+    max_examples=300, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
 @given(doc=_documents)
 def test_generated_documents_parse_or_fail_in_one_line(doc: dict[str, Any]) -> None:
     try:

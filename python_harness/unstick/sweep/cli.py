@@ -98,8 +98,7 @@ def _cmd(args: argparse.Namespace) -> int:
     print(
         f"sweep {spec.name}: {totals['runs']} runs ({totals['runs_executed']} run now, "
         f"{totals['chunks_resumed']} chunk(s) resumed), {totals['converged']} converged, "
-        f"{totals['failed']} failed"
-        + (f", {rate:.1f} runs/s" if rate else "")
+        f"{totals['failed']} failed" + (f", {rate:.1f} runs/s" if rate else "")
     )
     maps = [f for f in totals["files"] if f.endswith(".png")]
     print(f"wrote {out / 'sweep.parquet'}, sweep.json and {len(maps)} map(s) ({len(table)} rows)")

@@ -29,7 +29,7 @@ if TYPE_CHECKING:
     import pandas as pd
     from distributed import Client
 
-__all__ = ["ChunkJob", "ChunkResult", "SCHEDULER_ENV", "connect", "run_chunk", "run_sweep"]
+__all__ = ["SCHEDULER_ENV", "ChunkJob", "ChunkResult", "connect", "run_chunk", "run_sweep"]
 
 #: The environment variable naming an existing Dask scheduler (Dask's own name for it).
 SCHEDULER_ENV = "DASK_SCHEDULER_ADDRESS"
@@ -175,9 +175,12 @@ def resolve(spec: SweepSpec | str | Path | Mapping[str, Any]) -> SweepSpec:
     if isinstance(spec, SweepSpec):
         return spec
     if isinstance(spec, Mapping):
-        return sweep_from_dict(str(spec.get("name", "sweep")), {
-            k: v for k, v in spec.items() if k != "name"
-        }, "sweep", Path.cwd())
+        return sweep_from_dict(
+            str(spec.get("name", "sweep")),
+            {k: v for k, v in spec.items() if k != "name"},
+            "sweep",
+            Path.cwd(),
+        )
     return load_sweep(spec)
 
 

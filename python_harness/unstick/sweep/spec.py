@@ -40,7 +40,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import tomllib
+import sys
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
 from importlib.resources import files
@@ -51,6 +51,11 @@ import numpy as np
 
 from unstick.errors import UserError, quote
 from unstick.scenario import Scenario, Value, load_scenario
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # Python 3.10: the same parser as a package
+    import tomli as tomllib
 
 __all__ = [
     "GRID_KINDS",
@@ -109,7 +114,7 @@ class Axis:
 
 @dataclass(frozen=True)
 class Link:
-    """A value that follows an axis: ``name`` = ``scale`` × the value of ``axis``."""
+    """A value that follows an axis: ``name`` = ``scale`` times the value of ``axis``."""
 
     name: str
     axis: str
@@ -344,9 +349,7 @@ def _axis(key: str, name: str, raw: object) -> Axis:
             raise UserError(f"{key}: more than {MAX_POINTS} values")
         values: list[Value] = []
         for v in args:
-            if isinstance(v, bool):
-                values.append(v)
-            elif isinstance(v, int):
+            if isinstance(v, bool | int):
                 values.append(v)
             else:
                 values.append(_number(key, v))

@@ -84,7 +84,9 @@ def _totals(spec: SweepSpec, table: pd.DataFrame, stats: SweepStats) -> dict[str
     converged = int(table["converged"].fillna(False).astype(bool).sum())
     failed = int(table["error"].notna().sum())
     n = len(table)
-    busy = stats.compute_s / (stats.wall_s * stats.workers) if stats.wall_s and stats.workers else None
+    busy = (
+        stats.compute_s / (stats.wall_s * stats.workers) if stats.wall_s and stats.workers else None
+    )
     return {
         "sweep": spec.name,
         "description": spec.description,
@@ -183,7 +185,9 @@ class ChunkStore(contextlib.AbstractContextManager["ChunkStore"]):
         try:
             self.chunks.mkdir(exist_ok=True)
         except OSError as exc:
-            raise UserError(f"{quote(str(self.chunks), 200)}: cannot create it ({exc.strerror})")
+            raise UserError(
+                f"{quote(str(self.chunks), 200)}: cannot create it ({exc.strerror})"
+            ) from None
         write_json(
             manifest,
             {
