@@ -252,7 +252,9 @@ class ChunkStore(contextlib.AbstractContextManager["ChunkStore"]):
         them."""
         from unstick.sweep.maps import write_maps
 
-        paths = [Path(p) for p in write_maps(frame, [a.name for a in self.spec.axes], self.out)]
+        axes = [a.name for a in self.spec.axes]
+        maps = write_maps(frame, axes, self.out, base=self.spec.base, title=self.spec.name)
+        paths = [Path(p) for p in maps]
         self.files.extend(paths)
         self._write_totals(frame)
         return paths
