@@ -147,7 +147,10 @@ def test_a_real_two_worker_cluster_gives_the_local_table(
 
 def _chunk_files(out: Path) -> dict[str, int]:
     folder = out / "chunks"
-    return {p.name: p.stat().st_ino for p in folder.glob("*.parquet")} if folder.is_dir() else {}
+    if not folder.is_dir():
+        return {}
+    # finished chunks only: a chunk being written is a hidden temp file (.NAME.XXXX.parquet)
+    return {p.name: p.stat().st_ino for p in folder.glob("*.parquet") if not p.name.startswith(".")}
 
 
 def test_resume_after_sigint_runs_only_the_unfinished_chunks(
