@@ -10,7 +10,7 @@ Figures 1-3 are process CPU times (best of ``--repeat`` interleaved rounds; rati
 of the per-round ratios), 4 is wall time and the child's CPU time. ``--quick``: 200 steps,
 one repetition, and ``unstick demo --transport sil --no-plot`` (a smoke run, seconds).
 
-Usage: python bench/harness_bench.py [--repeat N] [--json FILE] [--quick]
+Usage: python bench/harness_bench.py [--repeat N] [--json FILE] [--quick] [--demo-only]
 """
 
 from __future__ import annotations
@@ -56,18 +56,9 @@ def _cpu(fn: Callable[[], object]) -> float:
     return time.process_time() - t0
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--json", type=Path, help="also write the figures as JSON here")
-    ap.add_argument("--quick", action="store_true", help="200 steps, once, a sil demo (smoke)")
-    args = ap.parse_args()
-    repeat = 1 if args.quick else args.repeat
-    info = RunInfo()
-
-    sc = load_scenario("paper-spring-disturbed").with_run_settings(
-        0.01, 2.0 if args.quick else 200.0
-    )
+def loop_figures(quick: bool, repeat: int) -> dict[str, object]:
+    """Figures 1-3 (module docstring)."""
+    sc = load_scenario("paper-spring-disturbed").with_run_settings(0.01, 2.0 if quick else 200.0)
     n = sc.n_steps
     params = sc.controller_params()
 
@@ -103,6 +94,30 @@ def main() -> int:
     sil_ratio = statistics.median(r[0] / r[2] for r in rounds)
     t_virtual = _cpu(lambda: run_with("virtual"))
 
+    return {
+        "steps": n,
+        "sil_steps_per_s": n / t_sil,
+        "virtual_steps_per_s": n / t_virtual,
+        "master_no_control_steps_per_s": n / t_master_free,
+        "fmpy_simulate_fmu_steps_per_s": n / t_fmpy,
+        "overhead_ratio_master_vs_simulate_fmu": free_ratio,
+        "overhead_ratio_sil_vs_simulate_fmu": sil_ratio,
+        "virtual_over_sil_cpu": t_virtual / t_sil,
+    }
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--json", type=Path, help="also write the figures as JSON here")
+    ap.add_argument("--quick", action="store_true", help="200 steps, once, a sil demo (smoke)")
+    ap.add_argument("--demo-only", action="store_true", help="only figure 4, the demo")
+    args = ap.parse_args()
+    repeat = 1 if args.quick else args.repeat
+    info = RunInfo()
+
+    loops = {} if args.demo_only else loop_figures(args.quick, repeat)
+
     with tempfile.TemporaryDirectory() as tmp:
         exe = Path(sys.executable).with_name("unstick")
         t0, c0 = time.perf_counter(), resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -116,13 +131,7 @@ def main() -> int:
 
     result = {
         **info.finish(),
-        "steps": n,
-        "sil_steps_per_s": n / t_sil,
-        "virtual_steps_per_s": n / t_virtual,
-        "master_no_control_steps_per_s": n / t_master_free,
-        "fmpy_simulate_fmu_steps_per_s": n / t_fmpy,
-        "overhead_ratio_master_vs_simulate_fmu": free_ratio,
-        "overhead_ratio_sil_vs_simulate_fmu": sil_ratio,
+        **loops,
         "demo_wall_s": t_demo,
         "demo_cpu_s": demo_cpu,
         "demo_command": "unstick demo --no-progress" + (" --transport sil --no-plot" * args.quick),
