@@ -27,19 +27,20 @@ from pathlib import Path
 
 from benchinfo import RunInfo, write_json
 from fmpy import simulate_fmu
-from unstick.backends import Answer, make_backend
+from unstick.backends import NO_IMPULSE, Answer, make_backend
 from unstick.fmu import fmu_path
 from unstick.master import cosimulate
 from unstick.scenario import load_scenario
 
 
 class NoController:
-    """Answers every sample with 'no impulse': the master loop with control taken out."""
+    """Answers every sample with 'no impulse' (the shared ``NO_IMPULSE``, as ``sil`` does): the
+    master loop with control taken out."""
 
     transport = "none"
 
     def exchange(self, seq: int, t: float, x: float, stuck: bool, timeout_s: float) -> Answer:
-        return Answer()
+        return NO_IMPULSE
 
     def counters(self) -> None:
         return None
