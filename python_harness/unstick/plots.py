@@ -29,6 +29,12 @@ TITLE_LIMIT = 120
 #: The figure: size in inches and resolution.
 FIG_SIZE = (11.0, 7.5)
 DPI = 110
+#: Fixed margins (figure fractions): a constrained layout measures every text again and again.
+MARGINS = {"left": 0.07, "right": 0.93, "bottom": 0.07, "top": 0.9, "wspace": 0.28, "hspace": 0.32}
+#: zlib level of the PNG (1: fast; the figure is flat colour, it compresses well anyway).
+PNG_COMPRESSION = 1
+#: Ticks per axis at most (each tick is a line, a label and a grid line: they cost most).
+TICKS = 5
 #: Pixel columns of the figure: the envelope's resolution in time.
 PIXEL_COLUMNS = round(FIG_SIZE[0] * DPI)
 
@@ -116,7 +122,7 @@ def _zoom(
     ins.set_xlim(r - half_x, r + half_x)
     ins.set_ylim(-top_v, top_v)
     ins.tick_params(labelsize=7)
-    ins.set_title("zoom: impulses", fontsize=7)
+    ins.set_title("zoom: impulses", fontsize=7, y=1.0)
     ins.grid(True, alpha=0.3)
 
 
@@ -133,7 +139,8 @@ def render(result: RunResult, path: Path) -> None:
     sc = result.scenario
     rows = plot_rows(result)
     pieces, jumps = _segments(rows, sc.plant_value("m"))
-    fig = Figure(figsize=FIG_SIZE, layout="constrained")
+    fig = Figure(figsize=FIG_SIZE)
+    fig.subplots_adjust(**MARGINS)
     FigureCanvasAgg(fig)
     axes = fig.subplots(2, 2)
     ax_x, ax_v, ax_ph, ax_p = axes[0, 0], axes[1, 0], axes[0, 1], axes[1, 1]
@@ -151,21 +158,24 @@ def render(result: RunResult, path: Path) -> None:
             _zoom(ax_ph, pieces, jumps, sc.setpoint)
     r = sc.setpoint
     ax_x.axhline(r, color="0.6", lw=0.8, ls="--")
-    ax_x.set(xlabel="time t [s]", ylabel="position x [m]", title="position")
+    ax_x.set(xlabel="time t [s]", ylabel="position x [m]")
+    ax_x.set_title("position", y=1.0)
     ax_v.axhline(0.0, color="0.6", lw=0.8)
-    ax_v.set(xlabel="time t [s]", ylabel="velocity v [m/s]", title="velocity (jumps dotted)")
+    ax_v.set(xlabel="time t [s]", ylabel="velocity v [m/s]")
+    ax_v.set_title("velocity (jumps dotted)", y=1.0)
     ax_ph.plot([r], [0.0], "k+", ms=10)
     ax_ph.set(
         xlabel="position x [m]",
         ylabel="velocity v [m/s]",
-        title="phase portrait (velocity jumps dotted)",
     )
+    ax_ph.set_title("phase portrait (velocity jumps dotted)", y=1.0)
     times, values = result.impulse_times, result.impulse_values
     if values:
         ax_p.stem(times, values, basefmt=" ")
     ax_p.axhline(0.0, color="0.6", lw=0.8)
     ax_p.set_xlim(ax_x.get_xlim())
-    ax_p.set(xlabel="time t [s]", ylabel="impulse p [N·s]", title=f"impulses ({len(values)})")
+    ax_p.set(xlabel="time t [s]", ylabel="impulse p [N·s]")
+    ax_p.set_title(f"impulses ({len(values)})", y=1.0)  # a fixed y: no layout pass per title
     if values:
         top = 1.15 * max(abs(p) for p in values)
         ax_p.set_ylim(-top, top)
@@ -174,11 +184,13 @@ def render(result: RunResult, path: Path) -> None:
         ax_w.plot(rows["time"], rows["w"], color="0.5", lw=0.8, alpha=0.7)
         ax_w.set_ylim(-1.15 * sc.disturbance_bound, 1.15 * sc.disturbance_bound)
         ax_w.set_ylabel("disturbance w [N] (grey)", color="0.4")
+        ax_w.locator_params(nbins=TICKS)
     for ax in (ax_x, ax_v, ax_ph, ax_p):
         ax.grid(True, alpha=0.3)
+        ax.locator_params(nbins=TICKS)
     state = "converged" if result.converged else "not converged"
     final = f"final x = {result.final_x:.3g} m, {state}"
     name, description = (_plain(shorten(t, TITLE_LIMIT)) for t in (sc.name, sc.description))
     fig.suptitle(f"{name} [{result.transport}] — {final}\n{description}", fontsize=10)
     with atomic_path(Path(path)) as tmp:
-        fig.savefig(tmp, format="png", dpi=DPI)
+        fig.savefig(tmp, format="png", dpi=DPI, pil_kwargs={"compress_level": PNG_COMPRESSION})
