@@ -10,6 +10,21 @@ CSV, JSON, figure), :mod:`~unstick.compare.run` (the whole comparison), :mod:`~u
 (the subcommand).
 """
 
-from unstick.compare.run import Comparison, compare, prepare, write
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from unstick.compare.run import Comparison, compare, prepare, write
 
 __all__ = ["Comparison", "compare", "prepare", "write"]
+
+
+def __getattr__(name: str) -> object:
+    # lazily: the CLI registers the subcommand (unstick.compare.cli) on every command, and
+    # ``unstick run`` should not import the comparison's modules
+    if name in __all__:
+        from unstick.compare import run
+
+        return getattr(run, name)
+    raise AttributeError(f"module 'unstick.compare' has no attribute {name!r}")

@@ -27,7 +27,8 @@ def _cmd(args: argparse.Namespace) -> int:
             f"compare runs on the sil transport only (got --transport {args.transport}): "
             "the CAN frames carry impulses, not the baselines' force commands"
         )
-    names = laws.parse_controllers(args.controllers)
+    chosen = ",".join(laws.CONTROLLERS) if args.controllers is None else args.controllers
+    names = laws.parse_controllers(chosen)
     scenario, tuning = prepare(args.scenario, args.set, args.stop_time, args.step)
     result = compare(scenario, names, tuning, args.band)
     out = Path(args.out) if args.out else Path("out") / f"compare-{scenario.name}"
@@ -37,29 +38,36 @@ def _cmd(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    """Add ``compare`` to the ``unstick`` subcommands."""
+def _epilog() -> str:
     from unstick.compare.laws import CONTROLLERS, EXTRA_CONTROLLERS, TUNING_DEFAULTS
 
+    return (
+        f"Controllers for --controllers: {','.join(CONTROLLERS + EXTRA_CONTROLLERS)} "
+        f"(default: {','.join(CONTROLLERS)}). "
+        "Files in DIR: compare.png (x(t), u(t), |x - r|, phase portraits), compare.csv, "
+        "compare.json, <controller>.csv (time, x, v, stuck, u, impulse). Tuning names for "
+        "--set, with defaults: "
+        + ", ".join(f"{k}={v:g}" for k, v in TUNING_DEFAULTS.items())
+        + "; any 'unstick run' --set name works too."
+    )
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add ``compare`` to the ``unstick`` subcommands (the controllers' modules are imported
+    only when it runs or its help is shown: every other command registers it too)."""
     p = sub.add_parser(
         "compare",
         help="run the impulsive law beside PID, PID + feed-forward and pulse-width control",
         description="Run several controllers on the same plant FMU, parameters and disturbance "
         "(transport sil) and compare them: final error, settling time, stick events, limit "
         "cycle, control effort, peak force, impulses.",
-        epilog="Files in DIR: compare.png (x(t), u(t), |x - r|, phase portraits), compare.csv, "
-        "compare.json, <controller>.csv (time, x, v, stuck, u, impulse). Tuning names for "
-        "--set, with defaults: "
-        + ", ".join(f"{k}={v:g}" for k, v in TUNING_DEFAULTS.items())
-        + "; any 'unstick run' --set name works too.",
+        epilog_fn=_epilog,
     )
     p.add_argument("scenario", metavar="SCENARIO", help="a shipped scenario name or a file")
     p.add_argument(
         "--controllers",
-        default=",".join(CONTROLLERS),
         metavar="LIST",
-        help=f"comma-separated, from {','.join(CONTROLLERS + EXTRA_CONTROLLERS)} "
-        f"(default: {','.join(CONTROLLERS)})",
+        help="comma-separated controllers (the list and the default: below)",
     )
     p.add_argument("--stop-time", type=_positive, metavar="T", help="stop time in s (default 60)")
     p.add_argument("--step", type=_positive, metavar="H", help="step in s (default: scenario's)")
