@@ -42,6 +42,7 @@ import hashlib
 import shutil
 import struct
 import tempfile
+import weakref
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -119,30 +120,57 @@ Sample = tuple[float, float, bool, int, int]
 
 # -- per-process cache of extracted FMUs (issue 10 §5) --------------------------------------------
 
-_EXTRACTED: dict[str, tuple[ModelDescription, str]] = {}
+
+class _Extracted(NamedTuple):
+    """One FMU archive, extracted and parsed once per process."""
+
+    md: ModelDescription
+    unzipdir: str
+    variables: dict[str, Any]  # name -> fmpy ScalarVariable
+    vr: dict[str, int]  # name -> value reference
+
+
+_EXTRACTED: dict[str, _Extracted] = {}
+#: The archive's SHA-256 by (path, device, inode, size, mtime in ns): an unchanged file is
+#: hashed once per process (a replaced or rewritten one has another key and is hashed again).
+_DIGESTS: dict[tuple[str, int, int, int, int], str] = {}
 #: fmpy slaves whose instance was freed, library still loaded, by extraction directory: fmpy's
 #: constructor (dlopen and binding 75 functions through inspect) is 90 % of a Plant's cost
 _IDLE: dict[str, list[Any]] = {}
+#: The hot path's typed ctypes functions per fmpy slave (reused with the slave).
+_HOT_FUNCS: weakref.WeakKeyDictionary[Any, dict[str, Any]] = weakref.WeakKeyDictionary()
 
 
 def _cleanup_extracted() -> None:
-    for _md, unzipdir in _EXTRACTED.values():
-        shutil.rmtree(unzipdir, ignore_errors=True)
+    for hit in _EXTRACTED.values():
+        shutil.rmtree(hit.unzipdir, ignore_errors=True)
     _EXTRACTED.clear()
+    _DIGESTS.clear()
     _IDLE.clear()
 
 
 atexit.register(_cleanup_extracted)
 
 
-def _extracted(path: Path) -> tuple[ModelDescription, str]:
+def _digest(path: Path) -> str:
+    st = path.stat()
+    key = (str(path), st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns)
+    digest = _DIGESTS.get(key)
+    if digest is None:
+        digest = _DIGESTS[key] = hashlib.sha256(path.read_bytes()).hexdigest()
+    return digest
+
+
+def _extracted(path: Path) -> _Extracted:
     """The parsed model description and the extraction directory of the FMU at ``path``."""
-    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    digest = _digest(path)
     hit = _EXTRACTED.get(digest)
-    if hit is None or not Path(hit[1]).is_dir():
+    if hit is None or not Path(hit.unzipdir).is_dir():
         md = read_model_description(str(path))
         unzipdir = extract(str(path), unzipdir=tempfile.mkdtemp(prefix="unstick-fmu-"))
-        hit = (md, unzipdir)
+        variables = {v.name: v for v in md.modelVariables}
+        vr = {name: v.valueReference for name, v in variables.items()}
+        hit = _Extracted(md, unzipdir, variables, vr)
         _EXTRACTED[digest] = hit
     return hit
 
@@ -239,7 +267,8 @@ class Plant:
         self._c: int | None = None  # the FMU instance (fmiXComponent) while open
         self._initialized = False  # fmiXTerminate is allowed only after initialization
         self._event_mode = False  # FMI 3.0: in Event Mode (left at the next doStep)
-        self._md, self._unzipdir = _extracted(self._path)
+        extracted = _extracted(self._path)
+        self._md, self._unzipdir = extracted.md, extracted.unzipdir
         self.fmi_version = int(self._md.fmiVersion.split(".")[0])
         if fmi_version is not None and fmi_version != self.fmi_version:
             raise PlantError(
@@ -249,8 +278,8 @@ class Plant:
         if early_return and self.fmi_version < 3:
             raise PlantError("early return needs the FMI 3.0 FMU (fmi_version=3)", [])
         self.early_return = early_return
-        self._vars = {v.name: v for v in self._md.modelVariables}
-        self._vr: dict[str, int] = {name: v.valueReference for name, v in self._vars.items()}
+        self._vars = extracted.variables  # shared by the Plants of this FMU: read only
+        self._vr: dict[str, int] = extracted.vr
         self._parameters: dict[str, float] = {}
         self._start_time = float(start_time)
         self._seq = 0
@@ -301,9 +330,13 @@ class Plant:
             self._get_real, self._set_real = f.getReal, f.setReal
             self._get_int, self._set_int = f.getInteger, f.setInteger
             self._get_bool = f.getBoolean
-        names = _HOT_NAMES[3 if v3 else 2]
-        # fresh function objects (dll[name], not fmpy's shared dll.name) with their own types
-        self._hot = {key: _typed(f.dll[cname], key, v3) for key, cname in names.items()}
+        hot = _HOT_FUNCS.get(f)
+        if hot is None:
+            # own function objects (dll[name], not fmpy's shared dll.name) with their own types
+            names = _HOT_NAMES[3 if v3 else 2]
+            hot = {key: _typed(f.dll[cname], key, v3) for key, cname in names.items()}
+            _HOT_FUNCS[f] = hot
+        self._hot = hot
         vr_t = ctypes.c_uint
         int_t = ctypes.c_int32 if v3 else ctypes.c_int
         bool_t = ctypes.c_bool if v3 else ctypes.c_int
@@ -450,12 +483,13 @@ class Plant:
         Returns the time reached: ``t + h``, or with ``early_return`` the time of the first
         friction mode switch inside the step (``early=True``; the plant is then in Event Mode
         at that instant until the next step)."""
-        if self._step(t, h):
+        if self.step(t, h):
             return StepResult(self.time, True)
         return StepResult(self.time, False)
 
-    def _step(self, t: float, h: float) -> bool:
-        """fmiXDoStep through the hot path; True when it returned early (FMI 3.0)."""
+    def step(self, t: float, h: float) -> bool:
+        """:meth:`do_step` without the :class:`StepResult`: True when the step returned early
+        (FMI 3.0 with ``early_return``); :attr:`time` is the time reached."""
         c = self._instance("doStep")
         t, h = float(t), float(h)
         pending = self._pending
@@ -526,9 +560,40 @@ class Plant:
         return real[0], real[1], stuck[0] != 0, ints[0], ints[2]
 
     def step_sample(self, t: float, h: float) -> Sample:
-        """:meth:`do_step` from ``t`` by ``h``, then :meth:`sample`: the master's step."""
-        self._step(t, h)
-        return self.sample()
+        """:meth:`step` from ``t`` by ``h`` (floats), then :meth:`sample`: the master's step.
+
+        With FMI 2.0 the four calls are made here in one frame (the same calls, statuses and
+        errors as :meth:`step` and :meth:`sample`); FMI 3.0 goes through the two."""
+        c = self._c
+        if c is None or self.fmi_version >= 3:
+            self.step(t, h)
+            return self.sample()
+        pending = self._pending
+        if pending:
+            pending.clear()
+        status = self._c_do_step(c, t, h, 1)
+        if status > _WARNING:
+            raise self._failed("doStep", "doStep", status)
+        self.time = t + h
+        if pending:
+            pending.clear()
+        real = self._real_val
+        status = self._c_get_real(c, self._real_vr, 4, real)
+        if status > _WARNING:
+            raise self._failed("getReal", "getReal", status)
+        if pending:
+            pending.clear()
+        ints = self._int_val
+        status = self._c_get_int(c, self._int_vr, 3, ints)
+        if status > _WARNING:
+            raise self._failed("getInteger", "getInteger", status)
+        if pending:
+            pending.clear()
+        stuck = self._bool_val
+        status = self._c_get_bool(c, self._bool_vr, 1, stuck)
+        if status > _WARNING:
+            raise self._failed("getBoolean", "getBoolean", status)
+        return real[0], real[1], stuck[0] != 0, ints[0], ints[2]
 
     def apply_impulse(self, p: float) -> None:
         """Deliver momentum ``p`` (N·s) at the start of the next doStep (increments impulse_seq)."""
