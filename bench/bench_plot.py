@@ -30,6 +30,8 @@ from unstick.scenario import load_scenario
 
 SCENARIO = "paper-spring-disturbed"
 TARGET_S = 0.5
+#: CPU seconds of each _time_render call, in call order.
+CPU_TIMES: list[float] = []
 
 
 def _machine() -> str:
@@ -54,11 +56,14 @@ def _run(rows: int) -> RunResult:
 
 
 def _time_render(res: RunResult, out: Path, repeat: int) -> float:
-    times = []
+    """Median wall seconds of ``render`` (CPU seconds of the process: in CPU_TIMES)."""
+    times, cpus = [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         render(res, out / "fig.png")
         times.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
+    CPU_TIMES.append(statistics.median(cpus))
     return statistics.median(times)
 
 
@@ -94,7 +99,11 @@ def main() -> int:
         t_every = _time_render(long, out, 1)
     print(f"# {SCENARIO}, sil; simulation of {rows} rows: {t_sim:.1f} s (not timed below)")
     print(f"# first figure of the process (matplotlib import included): {first:.2f} s")
-    print(f"{'PNG of':<40} {'rows drawn':>10}  {'time [s]':>8}")
+    cpu_short, cpu_long, cpu_every = CPU_TIMES[-3:]
+    print(
+        f"# CPU [s] (process time) of the three: {cpu_short:.3f}, {cpu_long:.3f}, {cpu_every:.3f}"
+    )
+    print(f"{'PNG of':<40} {'rows drawn':>10}  {'wall [s]':>8}")
     print(f"{f'{short.steps + 1} rows (baseline)':<40} {short.steps + 1:>10}  {t_short:>8.3f}")
     print(f"{f'{rows} rows (envelope)':<40} {len(env['row']):>10}  {t_long:>8.3f}")
     print(f"{f'  of which the envelope of {rows} rows':<40} {'':>10}  {t_env:>8.3f}")
