@@ -68,6 +68,7 @@ _E2E = (
     "UNSTICK_E2E_PAYLOAD_BYTE",
     "UNSTICK_E2E_MAX_DELTA",
     "UNSTICK_E2E_RESYNC_RUN",
+    "UNSTICK_E2E_TIME_IMPLICIT_LEN",
 )
 _NODE = (
     "UNSTICK_CAN_ID_BLOCK",
@@ -154,15 +155,21 @@ int unstick_param_assign(unstick_params_t *params, int id, double value);
 typedef struct { uint8_t counter; } unstick_e2e_tx_t;
 typedef struct { ...; } unstick_e2e_rx_t;
 uint16_t unstick_e2e_crc16(const uint8_t *data, size_t len);
-uint16_t unstick_e2e_frame_crc(uint16_t data_id, const uint8_t frame[8]);
-int unstick_e2e_protect(uint16_t data_id, uint8_t frame[8], uint8_t counter);
+uint16_t unstick_e2e_frame_crc(uint16_t data_id, const uint8_t frame[8], const uint8_t *implicit,
+                               size_t implicit_len);
+int unstick_e2e_protect(uint16_t data_id, uint8_t frame[8], uint8_t counter,
+                        const uint8_t *implicit, size_t implicit_len);
 int unstick_e2e_tx_init(unstick_e2e_tx_t *tx);
-int unstick_e2e_protect_next(unstick_e2e_tx_t *tx, uint16_t data_id, uint8_t frame[8]);
+int unstick_e2e_protect_next(unstick_e2e_tx_t *tx, uint16_t data_id, uint8_t frame[8],
+                             const uint8_t *implicit, size_t implicit_len);
 int unstick_e2e_rx_init(unstick_e2e_rx_t *rx);
-int unstick_e2e_verify(uint16_t data_id, const uint8_t *frame, size_t len);
+int unstick_e2e_verify(uint16_t data_id, const uint8_t *frame, size_t len,
+                       const uint8_t *implicit, size_t implicit_len);
 int unstick_e2e_check_counter(unstick_e2e_rx_t *rx, uint8_t counter);
-int unstick_e2e_check(unstick_e2e_rx_t *rx, uint16_t data_id, const uint8_t *frame, size_t len);
+int unstick_e2e_check(unstick_e2e_rx_t *rx, uint16_t data_id, const uint8_t *frame, size_t len,
+                      const uint8_t *implicit, size_t implicit_len);
 uint8_t unstick_e2e_counter_of(const uint8_t frame[8]);
+int unstick_e2e_time_implicit(uint64_t time_us, uint8_t out[5]);
 
 typedef struct {
     uint32_t id;
@@ -188,6 +195,32 @@ uint32_t unstick_ecu_node_drops(const unstick_ecu_node_t *node, int reason);
 bool unstick_ecu_node_sim_time_mode(const unstick_ecu_node_t *node);
 uint64_t unstick_ecu_node_sim_time_us(const unstick_ecu_node_t *node);
 const unstick_params_t *unstick_ecu_node_params(const unstick_ecu_node_t *node);
+
+/* the generated codec (unstick_can.h) of the frames the plant side packs and unpacks: the
+   harness's hot path (unstick.can.wire); cantools stays the reference the tests compare with */
+struct unstick_can_impulse_cmd_t { float impulse; uint8_t ack_seq; uint8_t fire; ...; };
+struct unstick_can_sim_time_t { uint64_t time_us; ...; };
+struct unstick_can_plant_state_t { float position; uint8_t stuck; uint8_t seq; ...; };
+struct unstick_can_ecu_status_t {
+    uint8_t mode; uint8_t drop_reason; uint8_t last_error; uint8_t protocol_version;
+    uint16_t impulse_count; uint16_t rx_dropped; ...;
+};
+int unstick_can_impulse_cmd_pack(uint8_t *dst_p, const struct unstick_can_impulse_cmd_t *src_p,
+                                 size_t size);
+int unstick_can_impulse_cmd_unpack(struct unstick_can_impulse_cmd_t *dst_p, const uint8_t *src_p,
+                                   size_t size);
+int unstick_can_sim_time_pack(uint8_t *dst_p, const struct unstick_can_sim_time_t *src_p,
+                              size_t size);
+int unstick_can_sim_time_unpack(struct unstick_can_sim_time_t *dst_p, const uint8_t *src_p,
+                                size_t size);
+int unstick_can_plant_state_pack(uint8_t *dst_p, const struct unstick_can_plant_state_t *src_p,
+                                 size_t size);
+int unstick_can_plant_state_unpack(struct unstick_can_plant_state_t *dst_p, const uint8_t *src_p,
+                                   size_t size);
+int unstick_can_ecu_status_pack(uint8_t *dst_p, const struct unstick_can_ecu_status_t *src_p,
+                                size_t size);
+int unstick_can_ecu_status_unpack(struct unstick_can_ecu_status_t *dst_p, const uint8_t *src_p,
+                                  size_t size);
 
 /* binding only: 1 when built with UNSTICK_SANITIZE (ASan + UBSan) */
 int unstick_binding_sanitized(void);
