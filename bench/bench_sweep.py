@@ -68,7 +68,9 @@ def fixed_cost(n: int) -> dict[str, float]:
     worker = RunWorker(fmi=3, transport="sil", step=1.0)
     worker.run(base, {})  # warm: the plant exists
     setup: list[float] = []
+    setup_cpu: list[float] = []
     for i in range(n):
+        c = time.process_time()
         t = time.perf_counter()
         sc = worker.scenario(base, {"x_start": 2.0 + i / n})
         params = sc.controller_params()
@@ -78,6 +80,7 @@ def fixed_cost(n: int) -> dict[str, float]:
         plant.outputs()
         backend.close()
         setup.append(time.perf_counter() - t)
+        setup_cpu.append(time.process_time() - c)
     worker.close()
     second: list[float] = []
     for _ in range(max(3, n // 10)):
@@ -93,6 +96,7 @@ def fixed_cost(n: int) -> dict[str, float]:
         fresh.append(float(out.stdout.strip().splitlines()[-1]))
     return {
         "warm_setup_s": _median(setup),
+        "warm_setup_cpu_s": sum(setup_cpu) / len(setup_cpu),
         "second_plant_s": _median(second),
         "fresh_process_plant_s": _median(fresh),
     }
@@ -113,12 +117,18 @@ def whole_runs(n: int) -> dict[str, dict[str, float]]:
         worker = RunWorker(fmi=fmi, transport="sil", step=step)
         worker.run(base, {})
         times: list[float] = []
+        c = time.process_time()
         for i in range(count):
             t = time.perf_counter()
             row = worker.run(base, {"x_start": 2.0 + i / count})
             times.append(time.perf_counter() - t)
             assert row["error"] is None, row["error"]
-        out[label] = {"run_s": _median(times), "do_steps": float(worker.last_do_steps)}
+        cpu = (time.process_time() - c) / count
+        out[label] = {
+            "run_s": _median(times),
+            "run_cpu_s": cpu,
+            "do_steps": float(worker.last_do_steps),
+        }
         worker.close()
     return out
 
@@ -145,10 +155,12 @@ def timed_sweep(n_runs: int, workers: int) -> dict[str, float]:
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     t0 = time.perf_counter()
     with connect(None, workers) as client:
-        client.run(lambda: None)  # the workers are up
+        cpu0 = client.run(time.process_time)  # also: the workers are up
         t1 = time.perf_counter()
         table = run_sweep(sweep_doc(n_runs), client, maps=False)
         t2 = time.perf_counter()
+        cpu1 = client.run(time.process_time)
+    worker_cpu = sum(cpu1[w] - cpu0[w] for w in cpu1 if w in cpu0)
     assert len(table) == n_runs and table["error"].isna().all()
     rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     return {
@@ -158,6 +170,8 @@ def timed_sweep(n_runs: int, workers: int) -> dict[str, float]:
         "sweep_s": t2 - t1,
         "total_s": time.perf_counter() - t0,
         "runs_per_s": n_runs / (t2 - t1),
+        "worker_cpu_per_run_s": worker_cpu / n_runs,
+        "runs_per_s_on_free_cores": workers * n_runs / worker_cpu,
         "converged_share": float(table["converged"].mean()),
         "driver_rss_growth_mb": (rss1 - rss0) / 1024,
         "table_mb": float(table.memory_usage(deep=True).sum()) / 1e6,
@@ -182,7 +196,8 @@ def main() -> int:
         fc = fixed_cost(20 if quick else 500)
         report["fixed"] = fc | {"load": load()}
         print(
-            f"fixed cost per run (warm worker): {fc['warm_setup_s'] * 1e3:.3f} ms; "
+            f"fixed cost per run (warm worker): {fc['warm_setup_s'] * 1e3:.3f} ms "
+            f"({fc['warm_setup_cpu_s'] * 1e3:.3f} ms CPU); "
             f"a plant in a fresh process: {fc['fresh_process_plant_s'] * 1e3:.1f} ms; "
             f"a second plant in a warm process: {fc['second_plant_s'] * 1e3:.2f} ms "
             f"(load {load()})"
@@ -192,7 +207,8 @@ def main() -> int:
         report["runs"] = wr | {"load": load()}
         for label, v in wr.items():
             print(
-                f"paper-spring-disturbed, {label}: {v['run_s'] * 1e3:.2f} ms per run, "
+                f"paper-spring-disturbed, {label}: {v['run_s'] * 1e3:.2f} ms per run "
+                f"({v['run_cpu_s'] * 1e3:.2f} ms CPU), "
                 f"{v['do_steps']:.0f} doSteps"
             )
         print(f"(load {load()})")
@@ -207,7 +223,9 @@ def main() -> int:
         }
         print(
             f"scaling, {n} runs: 1 worker {one['runs_per_s']:.0f} runs/s, 2 workers "
-            f"{two['runs_per_s']:.0f} runs/s: {two['runs_per_s'] / one['runs_per_s']:.2f}x "
+            f"{two['runs_per_s']:.0f} runs/s: {two['runs_per_s'] / one['runs_per_s']:.2f}x; "
+            f"worker CPU per run {one['worker_cpu_per_run_s'] * 1e3:.2f} / "
+            f"{two['worker_cpu_per_run_s'] * 1e3:.2f} ms "
             f"(load {load()})"
         )
     if "throughput" in parts:
@@ -217,6 +235,8 @@ def main() -> int:
         print(
             f"throughput, {n} runs on 2 workers: sweep {tp['sweep_s']:.1f} s "
             f"({tp['runs_per_s']:.0f} runs/s), with cluster start {tp['total_s']:.1f} s; "
+            f"worker CPU {tp['worker_cpu_per_run_s'] * 1e3:.2f} ms per run, i.e. "
+            f"{tp['runs_per_s_on_free_cores']:.0f} runs/s on 2 free cores; "
             f"driver RSS growth {tp['driver_rss_growth_mb']:.1f} MB, table "
             f"{tp['table_mb']:.2f} MB (load {load()})"
         )

@@ -38,10 +38,10 @@ import math
 import os
 from collections.abc import Mapping
 
-from unstick.backends import Backend, make_backend, parse_transport
+from unstick.backends import NO_IMPULSE, Backend, make_backend, parse_transport
 from unstick.errors import UserError
 from unstick.master import LOCKSTEP_TIMEOUT_S, SilenceWatch, plant_error_message
-from unstick.plant import Plant, PlantError, PlantOutputs
+from unstick.plant import Plant, PlantError
 from unstick.scenario import Scenario, Value
 
 __all__ = ["OUTCOME_COLUMNS", "RunWorker", "failed_outcome", "shared_worker"]
@@ -101,12 +101,11 @@ class _Tally:
         self.entered: float | None = None  # start of the current stay in the band
         self.x, self.stuck = math.nan, False
 
-    def initial(self, o: PlantOutputs) -> None:
-        self.x, self.prev_x, self.prev_stuck, self.stuck = o.x, o.x, False, o.stuck
-        self._band(0.0, o.x)
+    def initial(self, x: float, stuck: bool) -> None:
+        self.x, self.prev_x, self.prev_stuck, self.stuck = x, x, False, stuck
+        self._band(0.0, x)
 
-    def point(self, t: float, o: PlantOutputs, delivered: float) -> None:
-        x, stuck = o.x, o.stuck
+    def point(self, t: float, x: float, stuck: bool, delivered: float) -> None:
         if delivered != 0.0:
             self.impulses += 1
         if stuck and (not self.prev_stuck or delivered != 0.0 or x != self.prev_x):
@@ -221,21 +220,21 @@ class RunWorker:
         silence = SilenceWatch(backend.transport, False)
         plant = self._plant_for(sc.plant_parameters())
         plant.set_inputs(u=sc.u, w=sc.w)
-        o = plant.outputs()
-        tally.initial(o)
+        x, _v, stuck, _mode, _sticks = plant.sample()
+        tally.initial(x, stuck)
         if self.event_driven:
             missed, refused = self._events(sc, plant, backend, tally, silence)
         else:
             missed, refused = self._sampled(sc, plant, backend, tally, silence)
         silence.finish(sc.n_steps, missed)
-        o = plant.outputs()
+        x, _v, stuck, _mode, stick_events = plant.sample()
         q = sc.theorem_bound()
         entered = math.nan if tally.entered is None else float(tally.entered)
         return {
-            "converged": bool(o.stuck) and abs(o.x - sc.setpoint) <= tally.band,
+            "converged": bool(stuck) and abs(x - sc.setpoint) <= tally.band,
             "impulses": tally.impulses,
-            "stick_events": int(o.stick_events),
-            "final_error": abs(o.x - sc.setpoint),
+            "stick_events": int(stick_events),
+            "final_error": abs(x - sc.setpoint),
             "time_to_band": entered,
             "max_ratio": tally.max_ratio,
             "q": math.nan if q is None else q,
@@ -251,6 +250,7 @@ class RunWorker:
         tally."""
         h, n_steps = sc.step, sc.n_steps
         missed = refused = do_steps = 0
+        step, sample, exchange, point = plant.step, plant.sample, backend.exchange, tally.point
         pending, seq, n, t = 0.0, 0, 1, 0.0
         while n <= n_steps:
             delivered = 0.0
@@ -258,20 +258,23 @@ class RunWorker:
                 plant.apply_impulse(pending)
                 delivered, pending = pending, 0.0
             t_n = n * h
-            reached, early = plant.do_step(t, t_n - t)
+            early = step(t, t_n - t)
             do_steps += 1
-            o = plant.outputs()
+            x, _v, stuck, _mode, _sticks = sample()
             if early:
-                t = reached
-                tally.point(t, o, delivered)
-                if not o.stuck:
+                t = plant.time
+                point(t, x, stuck, delivered)
+                if not stuck:
                     continue  # breakaway, reversal, crossing x0: recorded, not offered
             else:
                 t = t_n
-                tally.point(t, o, delivered)
+                point(t, x, stuck, delivered)
                 n += 1
             seq += 1
-            ans = backend.exchange(seq, t, o.x, o.stuck, LOCKSTEP_TIMEOUT_S)
+            ans = exchange(seq, t, x, stuck, LOCKSTEP_TIMEOUT_S)
+            if ans is NO_IMPULSE:
+                silence.heard()
+                continue
             if ans.missed:
                 missed += 1
                 silence.missed(0.0)
@@ -289,16 +292,19 @@ class RunWorker:
         tally."""
         h, n_steps = sc.step, sc.n_steps
         missed = refused = 0
+        step_sample, exchange, point = plant.step_sample, backend.exchange, tally.point
         pending = 0.0
         for n in range(1, n_steps + 1):
             delivered = 0.0
             if pending != 0.0:
                 plant.apply_impulse(pending)
                 delivered, pending = pending, 0.0
-            plant.do_step((n - 1) * h, h)
-            o = plant.outputs()
-            tally.point(n * h, o, delivered)
-            ans = backend.exchange(n, n * h, o.x, o.stuck, LOCKSTEP_TIMEOUT_S)
+            x, _v, stuck, _mode, _sticks = step_sample((n - 1) * h, h)
+            point(n * h, x, stuck, delivered)
+            ans = exchange(n, n * h, x, stuck, LOCKSTEP_TIMEOUT_S)
+            if ans is NO_IMPULSE:
+                silence.heard()
+                continue
             if ans.missed:
                 missed += 1
                 silence.missed(0.0)
