@@ -27,7 +27,6 @@ The machine is shared: the load average is printed before and after every part.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import resource
@@ -240,8 +239,10 @@ def main() -> int:
             f"driver RSS growth {tp['driver_rss_growth_mb']:.1f} MB, table "
             f"{tp['table_mb']:.2f} MB (load {load()})"
         )
-    if args.json is not None:
-        args.json.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
+    if args.json is not None:  # atomically, the folder created if needed
+        from unstick.outputs import write_json
+
+        write_json(args.json, report)
     return 0
 
 
