@@ -3,13 +3,16 @@
 
 #define E2E_HAVE_LAST 0x01u
 
+/* One byte of CRC-16 with poly 0x1021, MSB first, without a table: the bit-serial update
+ * (8 times: c = (c << 1) ^ (c & 0x8000 ? 0x1021 : 0)) folded into shifts and xors; equal to it
+ * for every (crc, byte) pair, checked exhaustively (2^24 cases) when it was written. */
 static uint16_t crc16_update(uint16_t crc, uint8_t byte)
 {
-    unsigned int c = (unsigned int)crc ^ ((unsigned int)byte << 8);
-    for (int i = 0; i < 8; ++i) {
-        c = (c & 0x8000u) ? ((c << 1) ^ 0x1021u) : (c << 1);
-        c &= 0xFFFFu;
-    }
+    unsigned int c = ((unsigned int)crc >> 8) | (((unsigned int)crc << 8) & 0xFF00u);
+    c ^= byte;
+    c ^= (c & 0xFFu) >> 4;
+    c ^= (c << 12) & 0xFFFFu;
+    c ^= (c & 0xFFu) << 5;
     return (uint16_t)c;
 }
 

@@ -100,7 +100,8 @@ typedef struct {
 
 /**
  * CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF, no reflection, xor-out 0) of `len` bytes
- * ("123456789" gives 0x29B1). data == NULL gives 0. Cost: 8 shift/xor steps per byte.
+ * ("123456789" gives 0x29B1). data == NULL gives 0. Cost: a few shifts and xors per byte
+ * (no table, no loop over bits).
  */
 uint16_t unstick_e2e_crc16(const uint8_t *data, size_t len);
 
