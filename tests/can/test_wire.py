@@ -198,11 +198,12 @@ def test_command_check_and_unpack_match_the_reference(seed: int) -> None:
         status = ref.check(data)
         seen.add(status)
         ok = status is e2e.E2eStatus.OK
-        assert wire.check_command(data) == ok
-        if ok:
+        got = wire.command(data)
+        assert (got is not None) == ok
+        if got is not None:
             accepted += 1
             cmd = codec.decode_impulse_cmd(data)
-            impulse, ack_seq, fire = wire.unpack_command(data)
+            impulse, ack_seq, fire = got
             assert (ack_seq, fire) == (cmd.ack_seq, cmd.fire)
             assert struct.pack("<d", impulse) == struct.pack("<d", cmd.impulse) or (
                 math.isnan(impulse) and math.isnan(cmd.impulse)

@@ -224,6 +224,16 @@ int unstick_can_ecu_status_unpack(struct unstick_can_ecu_status_t *dst_p, const 
 
 /* binding only: 1 when built with UNSTICK_SANITIZE (ASan + UBSan) */
 int unstick_binding_sanitized(void);
+
+/* binding only: the Python hosts' per-frame hot path, one call per frame (SOURCE below) */
+int unstick_binding_sim_time(unstick_e2e_tx_t *tx, uint64_t time_us, uint8_t frame[8],
+                             uint8_t implicit[5]);
+int unstick_binding_plant_state(unstick_e2e_tx_t *tx, float position, int stuck, int seq,
+                                uint8_t frame[8], const uint8_t *implicit, size_t implicit_len);
+int unstick_binding_impulse_cmd(unstick_e2e_rx_t *rx, const uint8_t *data, size_t len,
+                                struct unstick_can_impulse_cmd_t *cmd);
+int unstick_binding_node_rx(unstick_ecu_node_t *node, uint32_t id, const uint8_t *data,
+                            size_t len, uint32_t t_us, unstick_can_frame_t out[2]);
 """
 )
 
@@ -237,6 +247,79 @@ SOURCE = """
 #define UNSTICK_SANITIZED 0
 #endif
 static int unstick_binding_sanitized(void) { return UNSTICK_SANITIZED; }
+
+/* The Python hosts' hot path (unstick.can.wire, unstick.can.node): the generated codec and the
+   E2E of can_e2e.c composed as the harness uses them, so that a frame costs one call. */
+#include <string.h>
+
+/* SimTime(TimeUs) packed and protected with the sender's next counter; implicit[0..4] gets the
+   TimeUs as a PlantState's implicit data. Returns UNSTICK_E2E_OK or a negative code. */
+static int unstick_binding_sim_time(unstick_e2e_tx_t *tx, uint64_t time_us, uint8_t frame[8],
+                                    uint8_t implicit[5])
+{
+    struct unstick_can_sim_time_t msg;
+    int rc;
+    (void)unstick_can_sim_time_init(&msg);
+    msg.time_us = time_us;
+    rc = unstick_can_sim_time_pack(frame, &msg, 8u);
+    if (rc < 0) {
+        return rc;
+    }
+    rc = unstick_e2e_protect_next(tx, UNSTICK_CAN_SIM_TIME_FRAME_ID, frame, NULL, 0u);
+    if (rc < 0) {
+        return rc;
+    }
+    return unstick_e2e_time_implicit(time_us, implicit);
+}
+
+/* PlantState(Position, Stuck, Seq mod 128) packed and protected with the implicit data. */
+static int unstick_binding_plant_state(unstick_e2e_tx_t *tx, float position, int stuck, int seq,
+                                       uint8_t frame[8], const uint8_t *implicit,
+                                       size_t implicit_len)
+{
+    struct unstick_can_plant_state_t msg;
+    int rc;
+    (void)unstick_can_plant_state_init(&msg);
+    msg.position = position;
+    msg.stuck = (uint8_t)(stuck != 0);
+    msg.seq = (uint8_t)((unsigned int)seq & 0x7Fu);
+    rc = unstick_can_plant_state_pack(frame, &msg, 8u);
+    if (rc < 0) {
+        return rc;
+    }
+    return unstick_e2e_protect_next(tx, UNSTICK_CAN_PLANT_STATE_FRAME_ID, frame, implicit,
+                                    implicit_len);
+}
+
+/* An ImpulseCmd frame E2E-checked by the receiver (no implicit data) and, when accepted,
+   unpacked into *cmd. Returns the unstick_e2e_check() code. */
+static int unstick_binding_impulse_cmd(unstick_e2e_rx_t *rx, const uint8_t *data, size_t len,
+                                       struct unstick_can_impulse_cmd_t *cmd)
+{
+    int rc = unstick_e2e_check(rx, UNSTICK_CAN_IMPULSE_CMD_FRAME_ID, data, len, NULL, 0u);
+    if (rc == UNSTICK_E2E_OK) {
+        (void)unstick_can_impulse_cmd_unpack(cmd, data, len);
+    }
+    return rc;
+}
+
+/* unstick_ecu_node_rx() of a frame given as id (flags included), data and length (> 8: the
+   first 8 bytes, as a CAN controller would deliver them). */
+static int unstick_binding_node_rx(unstick_ecu_node_t *node, uint32_t id, const uint8_t *data,
+                                   size_t len, uint32_t t_us, unstick_can_frame_t out[2])
+{
+    unstick_can_frame_t in;
+    memset(&in, 0, sizeof in);
+    in.id = id;
+    in.len = (uint8_t)(len > 8u ? 8u : len);
+    if (in.len > 0u && data == NULL) {
+        return UNSTICK_ERR_NULL;
+    }
+    if (in.len > 0u) {
+        memcpy(in.data, data, in.len);
+    }
+    return unstick_ecu_node_rx(node, &in, t_us, out);
+}
 """
 
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 from importlib.resources import files
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import cantools
 from cantools.database.can import Database, Message
@@ -130,9 +130,10 @@ class PlantState:
     seq: int
 
 
-@dataclass(frozen=True)
-class ImpulseCommand:
-    """ImpulseCmd (0x100): impulse in N·s (float32 on the wire), the Seq answered, fire flag."""
+class ImpulseCommand(NamedTuple):
+    """ImpulseCmd (0x100): impulse in N·s (float32 on the wire), the Seq answered, fire flag.
+    Immutable like the other messages; a named tuple because one is built per lock-step step
+    (a frozen dataclass costs about twice as much to construct)."""
 
     impulse: float
     ack_seq: int

@@ -14,6 +14,7 @@ import enum
 import math
 import time
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import can
 
@@ -33,9 +34,9 @@ class Outcome(enum.Enum):
     REFUSED = "refused"  # a valid answer firing above the actuator limit (or not finite)
 
 
-@dataclass(frozen=True)
-class CommandResult:
-    """One lock-step wait: its outcome and, unless MISSED, the command received."""
+class CommandResult(NamedTuple):
+    """One lock-step wait: its outcome and, unless MISSED, the command received (immutable; a
+    named tuple because one is built per lock-step step)."""
 
     outcome: Outcome
     command: ImpulseCommand | None = None
@@ -97,12 +98,11 @@ class PlantLink:
             return None
         can_id = msg.arbitration_id
         if can_id == _CMD_ID:
-            wire = self._wire
-            data = bytes(msg.data)
-            if not wire.check_command(data):
+            got = self._wire.command(bytes(msg.data))
+            if got is None:
                 self.counters.dropped += 1
                 return None
-            impulse, ack_seq, fire = wire.unpack_command(data)
+            impulse, ack_seq, fire = got
             if ack_seq != want:
                 self.counters.dropped += 1  # a late answer to an earlier step
                 return None

@@ -15,6 +15,7 @@ a python-can bus, two ways:
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import threading
 import time
@@ -52,7 +53,7 @@ class EcuNode:
         ffi, lib = _lib()
         self._ffi, self._lib = ffi, lib
         self._node = ffi.new("unstick_ecu_node_t *")
-        self._in = ffi.new("unstick_can_frame_t *")
+        self._rx = lib.unstick_binding_node_rx
         self._out = ffi.new("unstick_can_frame_t[]", lib.UNSTICK_ECU_MAX_OUT)
         cparams = ffi.new("unstick_params_t *")
         lib.unstick_params_default(cparams)
@@ -76,17 +77,13 @@ class EcuNode:
         """Handle one received frame (``t_us``: receive time stamp, µs, used only without
         SimTime). Extended or remote frames: pass them with ``extended`` / a flagged id."""
         can_id = (can_id & 0x1FFFFFFF) | (_EFF_FLAG if extended else 0)
-        return self._frames(self.rx_raw(can_id, data, t_us))
+        return self._frames(self.rx_raw(can_id, bytes(data), t_us))
 
-    def rx_raw(self, can_id: int, data: bytes | bytearray, t_us: int) -> int:
+    def rx_raw(self, can_id: int, data: bytes, t_us: int) -> int:
         """:meth:`rx` for a host: ``can_id`` with the node's flags already set (extended,
-        remote); the answer stays in :attr:`out` (its count is returned, negative: failed)."""
-        f = self._in
-        f.id = can_id
-        n = len(data)
-        f.len = n = 8 if n > 8 else n
-        self._ffi.memmove(f.data, data, n)
-        return self._lib.unstick_ecu_node_rx(self._node, f, t_us & 0xFFFFFFFF, self._out)
+        remote), at most 8 bytes of ``data`` taken; the answer stays in :attr:`out`, its count
+        returned (negative: the node failed)."""
+        return self._rx(self._node, can_id, data, len(data), t_us & 0xFFFFFFFF, self._out)
 
     @property
     def out(self) -> Any:
@@ -136,6 +133,18 @@ def _always() -> int:
     return 1
 
 
+def _pending_check(bus: can.BusABC) -> Callable[[], int]:
+    """How many frames python-can's virtual bus holds for this endpoint, read without a receive:
+    an empty ``recv(timeout=0)`` raises and catches ``queue.Empty`` inside python-can, about 20
+    times the cost of the length of the queue's deque (read under the GIL; in driven mode
+    nothing else receives on this bus). Other buses: always try a receive."""
+    queue = bus.queue if isinstance(bus, VirtualBus) else None
+    items = getattr(queue, "queue", None)
+    if isinstance(items, collections.deque):
+        return items.__len__
+    return queue.qsize if queue is not None else _always
+
+
 def _time_us(seconds: float) -> int:
     return round(seconds * 1e6) & 0xFFFFFFFF
 
@@ -159,10 +168,8 @@ class PythonEcuNode:
         self._ffi = self.node._ffi
         self._memmove = self._ffi.memmove
         self._tx = ReusedFrame(0)  # the reused message of the node's 8-byte answers
-        # python-can's virtual bus tells whether a frame is queued without a receive (an empty
-        # receive raises and catches queue.Empty inside python-can: ~5x the cost of this check)
-        queue = bus.queue if isinstance(bus, VirtualBus) else None
-        self._pending: Callable[[], int] = queue.qsize if queue is not None else _always
+        self._rx_raw = self.node.rx_raw
+        self._pending = _pending_check(bus)
 
     def __enter__(self) -> PythonEcuNode:
         self.start()
@@ -219,7 +226,7 @@ class PythonEcuNode:
             can_id = (can_id & 0x1FFFFFFF) | _EFF_FLAG
         if msg.is_remote_frame:
             can_id |= _RTR_FLAG
-        self._send_out(self.node.rx_raw(can_id, msg.data, round(msg.timestamp * 1e6)))
+        self._send_out(self._rx_raw(can_id, bytes(msg.data), round(msg.timestamp * 1e6)))
 
     def pump(self) -> int:
         """Driven mode: answer every frame queued on the bus now; returns how many."""

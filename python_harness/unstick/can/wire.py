@@ -21,6 +21,7 @@ import can
 
 from unstick.can import codec
 from unstick.can.codec import Choice, EcuStatus
+from unstick.can.e2e import TIME_IMPLICIT_LEN
 
 _FIELDS = (
     "timestamp",
@@ -121,63 +122,56 @@ class PlantWire:
         self._ffi, self._lib = ffi, lib
         self.sim_time = TxFrame(codec.SIM_TIME_ID)
         self.state = TxFrame(codec.PLANT_STATE_ID)
-        self._st = ffi.new("struct unstick_can_sim_time_t *")
-        self._ps = ffi.new("struct unstick_can_plant_state_t *")
         self._cmd = ffi.new("struct unstick_can_impulse_cmd_t *")
         self._status = ffi.new("struct unstick_can_ecu_status_t *")
         self._rx_cmd = ffi.new("unstick_e2e_rx_t *")
         self._rx_status = ffi.new("unstick_e2e_rx_t *")
         lib.unstick_e2e_rx_init(self._rx_cmd)
         lib.unstick_e2e_rx_init(self._rx_status)
-        # the implicit data of the PlantState: SimTime.TimeUs is the SimTime frame's bytes 3..7
-        # (40 bits little-endian), i.e. unstick_e2e_time_implicit() of it; none before the first
+        # the PlantState's implicit data: unstick_e2e_time_implicit() of the last SimTime's
+        # TimeUs, none before the first (docs/spec.md §5)
         self._implicit = ffi.new("uint8_t[]", lib.UNSTICK_E2E_TIME_IMPLICIT_LEN)
         self._implicit_len = 0
         self._ok = lib.UNSTICK_E2E_OK
+        if lib.UNSTICK_E2E_TIME_IMPLICIT_LEN != _IMPLICIT_LEN:
+            raise ImportError(
+                "unstick._ecu_node and unstick.can.e2e disagree on the implicit TimeUs"
+            )
 
     def pack_sim_time(self, time_us: int) -> can.Message:
         """SimTime(TimeUs = time_us) protected with the next counter; later PlantStates carry
         its TimeUs as implicit data. ValueError outside 0..2^40 - 1."""
-        if not 0 <= time_us <= codec.TIME_US_MAX:
-            raise ValueError(f"SimTime {time_us} µs out of 0..{codec.TIME_US_MAX}")
-        lib, f = self._lib, self.sim_time
-        self._st.time_us = time_us
-        lib.unstick_can_sim_time_pack(f.buf, self._st, 8)
-        lib.unstick_e2e_protect_next(f.tx, codec.SIM_TIME_ID, f.buf, self._ffi.NULL, 0)
-        lib.unstick_e2e_time_implicit(time_us, self._implicit)
-        self._implicit_len = lib.UNSTICK_E2E_TIME_IMPLICIT_LEN
+        if not 0 <= time_us <= _TIME_US_MAX:
+            raise ValueError(f"SimTime {time_us} µs out of 0..{_TIME_US_MAX}")
+        f = self.sim_time
+        rc = self._lib.unstick_binding_sim_time(f.tx, time_us, f.buf, self._implicit)
+        if rc:
+            raise RuntimeError(f"C SimTime encoder failed ({rc})")
+        self._implicit_len = _IMPLICIT_LEN
         return f.msg
 
     def pack_state(self, seq: int, position: float, stuck: bool) -> can.Message:
         """PlantState(Seq = seq mod 128); position as float32 (IEEE rounding to nearest,
         overflow to ±inf, as ``struct.pack('<f')`` where it does not raise)."""
-        lib, f, ps = self._lib, self.state, self._ps
         if not abs(position) < _F32_TO_INF and position == position:
             # rounds to ±inf in IEEE float32 (C's conversion of it would be undefined)
             position = math.copysign(math.inf, position)
-        ps.position = position
-        ps.stuck = 1 if stuck else 0
-        ps.seq = seq % codec.SEQ_MOD
-        lib.unstick_can_plant_state_pack(f.buf, ps, 8)
-        lib.unstick_e2e_protect_next(
-            f.tx, codec.PLANT_STATE_ID, f.buf, self._implicit, self._implicit_len
+        f = self.state
+        rc = self._lib.unstick_binding_plant_state(
+            f.tx, position, stuck, seq, f.buf, self._implicit, self._implicit_len
         )
+        if rc:
+            raise RuntimeError(f"C PlantState encoder failed ({rc})")
         return f.msg
 
-    def check_command(self, data: bytes) -> bool:
-        """E2E check of an ImpulseCmd frame's data (the receiver's state advances as
-        :class:`unstick.can.e2e.E2eReceiver`'s); True: accepted."""
-        rc = self._lib.unstick_e2e_check(
-            self._rx_cmd, codec.IMPULSE_CMD_ID, data, len(data), self._ffi.NULL, 0
-        )
-        return rc == self._ok
-
-    def unpack_command(self, data: bytes) -> tuple[float, int, bool]:
-        """(impulse as a double of the float32 on the wire, AckSeq, Fire) of an accepted
-        8-byte ImpulseCmd."""
+    def command(self, data: bytes) -> tuple[float, int, bool] | None:
+        """An ImpulseCmd frame's data E2E-checked (the receiver's state advances as
+        :class:`unstick.can.e2e.E2eReceiver`'s) and unpacked: (impulse as a double of the
+        float32 on the wire, AckSeq, Fire), or None when E2E drops it."""
         cmd = self._cmd
-        self._lib.unstick_can_impulse_cmd_unpack(cmd, data, 8)
-        return cmd.impulse, cmd.ack_seq, bool(cmd.fire)
+        if self._lib.unstick_binding_impulse_cmd(self._rx_cmd, data, len(data), cmd):
+            return None
+        return cmd.impulse, cmd.ack_seq, cmd.fire != 0
 
     def check_status(self, data: bytes) -> bool:
         """E2E check of an EcuStatus frame's data; True: accepted."""
@@ -200,6 +194,8 @@ class PlantWire:
         )
 
 
+_TIME_US_MAX = codec.TIME_US_MAX
+_IMPLICIT_LEN = TIME_IMPLICIT_LEN
 #: the least double that rounds to +inf in float32: FLT_MAX + half an ulp (2^128 - 2^103)
 _F32_TO_INF = 2.0**128 - 2.0**103
 
