@@ -11,7 +11,8 @@ envelope) and reused, so memory holds one chunk plus what the summary needs
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Protocol
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -36,7 +37,7 @@ class RowSink(Protocol):
     def write(self, cols: Columns) -> None: ...
 
 
-def disturbance_fn(scenario: Scenario):  # type: ignore[no-untyped-def]
+def disturbance_fn(scenario: Scenario) -> Callable[[float], float]:
     """w(t) of ``scenario`` as a plain function, bit-identical to ``scenario.disturbance``."""
     w0 = scenario.w
     amp, omega, phase = (scenario.plant_value(k) for k in ("w_amplitude", "w_omega", "w_phase"))
@@ -46,6 +47,11 @@ def disturbance_fn(scenario: Scenario):  # type: ignore[no-untyped-def]
         return w0 + amp * sin(omega * t + phase)
 
     return w
+
+
+def _view(a: np.ndarray) -> Any:
+    """A memoryview of ``a``: item assignment through it is cheaper than numpy's."""
+    return memoryview(a)  # type: ignore[arg-type]
 
 
 class _Chunk:
@@ -101,10 +107,10 @@ class Recorder:
 
     def _use(self, chunk: _Chunk) -> None:
         self._chunk = chunk
-        self._t, self._x, self._v = (memoryview(a) for a in (chunk.time, chunk.x, chunk.v))
-        self._s, self._m = memoryview(chunk.stuck), memoryview(chunk.mode)
-        self._p = memoryview(chunk.impulse)
-        self._e = None if chunk.event is None else memoryview(chunk.event)
+        self._t, self._x, self._v = (_view(a) for a in (chunk.time, chunk.x, chunk.v))
+        self._s, self._m = _view(chunk.stuck), _view(chunk.mode)
+        self._p = _view(chunk.impulse)
+        self._e = None if chunk.event is None else _view(chunk.event)
         self._i, self._cap = 0, chunk.rows
 
     # ---- the loop's API -------------------------------------------------------------------

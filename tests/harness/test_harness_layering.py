@@ -26,6 +26,7 @@ LAYERS: dict[str, int] = {
     "unstick.report": 5,
     "unstick.plots": 5,
     "unstick.compare": 5,
+    "unstick.sweep": 5,
     "unstick.master": 4,
     "unstick.event_master": 4,
     "unstick.backends": 3,
