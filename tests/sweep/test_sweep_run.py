@@ -37,16 +37,17 @@ controller.m_hat = [0.8, 1.2]
 m = [1.0, -1.0]
 """
 
-#: 16 runs in 8 chunks on the fine step (slow enough to interrupt between chunks)
+#: 32 runs in 16 chunks on a fine step (slow enough to interrupt between chunks)
 SPEC_B = """
 base = "paper-spring-disturbed"
-step = 0.01
+step = 0.005
 chunk_size = 2
 [axes]
 w_amplitude = [0.0, 0.1, 0.2, 0.3]
 controller.m_hat = [0.8, 1.2]
-x_start = [2.5, -2.0]
+x_start = [2.5, -2.0, 1.0, -0.5]
 """
+B_RUNS, B_CHUNKS = 32, 16
 
 
 def write_spec(folder: Path, name: str, text: str) -> Path:
@@ -90,7 +91,7 @@ def test_a_local_sweep_writes_the_table_totals_and_maps(local_a: tuple[Path, Pat
         assert (out / name).is_file()
     pngs = [f for f in t["files"] if f.endswith(".png")]
     assert pngs and all((out / f).stat().st_size > 1000 for f in pngs)
-    assert len(list((out / "chunks").glob("*.parquet"))) == 6
+    assert len(list((out / "chunks").glob("[!.]*.parquet"))) == 6
 
 
 def test_every_row_agrees_with_the_master(local_a: tuple[Path, Path, str]) -> None:
@@ -147,7 +148,10 @@ def test_a_real_two_worker_cluster_gives_the_local_table(
 
 def _chunk_files(out: Path) -> dict[str, int]:
     folder = out / "chunks"
-    return {p.name: p.stat().st_ino for p in folder.glob("*.parquet")} if folder.is_dir() else {}
+    if not folder.is_dir():
+        return {}
+    # finished chunks only: not the temporary file a chunk is being written to (".<name>.*")
+    return {p.name: p.stat().st_ino for p in folder.glob("*.parquet") if p.name[0] != "."}
 
 
 def test_resume_after_sigint_runs_only_the_unfinished_chunks(
@@ -185,7 +189,7 @@ def test_resume_after_sigint_runs_only_the_unfinished_chunks(
     assert proc.returncode == 130, err
     assert err.strip().splitlines()[-1] == "unstick: interrupted"
     before = _chunk_files(out)
-    assert 2 <= len(before) < 8, before  # interrupted mid-way
+    assert 2 <= len(before) < B_CHUNKS, before  # interrupted mid-way
     assert not (out / "sweep.parquet").exists()
 
     r = unstick(
@@ -203,9 +207,9 @@ def test_resume_after_sigint_runs_only_the_unfinished_chunks(
     assert r.returncode == 0, r.stderr
     t = totals(out)
     assert t["chunks_resumed"] == len(before)
-    assert t["runs_executed"] == 16 - 2 * len(before)
+    assert t["runs_executed"] == B_RUNS - 2 * len(before)
     after = _chunk_files(out)
-    assert len(after) == 8 and all(after[name] == ino for name, ino in before.items())
+    assert len(after) == B_CHUNKS and all(after[name] == ino for name, ino in before.items())
     # the resumed table is the table of one uninterrupted sweep (the API, on the cluster)
     whole = run_sweep(spec_path, dask_cluster.client)
     pd.testing.assert_frame_equal(read_table(out), whole, check_exact=True)

@@ -69,9 +69,15 @@ def _cmd(args: argparse.Namespace) -> int:
     bar = RunsBar(f"sweep {shorten(spec.name, 24)}", show)
 
     def on_start(sweep: SweepSpec, stats: SweepStats) -> None:
+        if stats.chunks_resumed == sweep.n_chunks:
+            print(
+                f"sweep {sweep.name}: all {sweep.n_chunks} chunks finished already", file=sys.stderr
+            )
+            return
+        resumed = f" ({stats.chunks_resumed} finished already)" if stats.chunks_resumed else ""
         where = "local cluster" if stats.scheduler == "local" else f"scheduler {stats.scheduler}"
         line = (
-            f"sweep {sweep.name}: {sweep.n_runs} runs in {sweep.n_chunks} chunks on "
+            f"sweep {sweep.name}: {sweep.n_runs} runs in {sweep.n_chunks} chunks{resumed} on "
             f"{stats.workers} Dask worker(s), {where}"
         )
         if stats.dashboard:

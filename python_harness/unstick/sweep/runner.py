@@ -296,20 +296,21 @@ def run_sweep(
             store = MemoryStore(sweep)
         pending = store.pending()
         done = sweep.n_runs - sum(b - a for a, b in (sweep.chunk_bounds(i) for i in pending))
-        stats = SweepStats()
-        if client is None and pending:
-            client = stack.enter_context(connect(scheduler, workers))
-        if client is not None:
-            stats.workers = _n_workers(client)
-            stats.scheduler = _scheduler_name(client, scheduler)
-            stats.dashboard = dashboard_link(client)
-        if on_start is not None:
-            on_start(sweep, stats)
-        if pending:
-            assert client is not None
-            ran = execute(sweep, client, pending, store.write, progress, done)
-            ran.scheduler, ran.dashboard = stats.scheduler, stats.dashboard
-            stats = ran
+        stats = SweepStats(chunks_resumed=sweep.n_chunks - len(pending))
+        with contextlib.ExitStack() as cluster:  # a cluster of this call: closed before the maps
+            if client is None and pending:
+                client = cluster.enter_context(connect(scheduler, workers))
+            if client is not None:
+                stats.workers = _n_workers(client)
+                stats.scheduler = _scheduler_name(client, scheduler)
+                stats.dashboard = dashboard_link(client)
+            if on_start is not None:
+                on_start(sweep, stats)
+            if pending:
+                assert client is not None
+                ran = execute(sweep, client, pending, store.write, progress, done)
+                ran.scheduler, ran.dashboard = stats.scheduler, stats.dashboard
+                stats = ran
         stats.chunks_resumed = sweep.n_chunks - len(pending)
         table = store.finish(stats)
         if maps and isinstance(store, ChunkStore):
