@@ -51,6 +51,7 @@ from pathlib import Path
 from typing import Any
 
 import can
+from benchinfo import cpu_model, load_average, write_json
 
 SCENARIO = "paper-spring"
 CG_SOURCE = """#include <valgrind/callgrind.h>
@@ -291,26 +292,7 @@ def bench_time(steps: int, repeat: int) -> dict[str, Any]:
 
 # ---- report --------------------------------------------------------------------------------
 def machine() -> str:
-    for line in Path("/proc/cpuinfo").read_text().splitlines():
-        if line.startswith("model name"):
-            return f"{line.split(':', 1)[1].strip()}, {os.cpu_count()} CPUs"
-    return platform.machine()
-
-
-def load_average() -> str:
-    return " ".join(f"{x:.2f}" for x in os.getloadavg())
-
-
-def write_json(path: Path, obj: object) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(json.dumps(obj, indent=2) + "\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    return f"{cpu_model()}, {os.cpu_count()} CPUs"
 
 
 def main(argv: list[str]) -> int:

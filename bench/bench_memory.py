@@ -13,7 +13,6 @@ run takes tens of minutes on a loaded machine.
 from __future__ import annotations
 
 import argparse
-import os
 import re
 import shutil
 import subprocess
@@ -22,24 +21,10 @@ import tempfile
 import time
 from pathlib import Path
 
+from benchinfo import RunInfo
+
 STOP_TIME = 10.0  # s, paper-spring's
 TARGET_MIB = 20.0
-
-
-def _machine() -> str:
-    model = "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return f"{model}, {os.cpu_count()} CPUs"
-
-
-def _load() -> str:
-    return " ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
 def peak_rss(steps: int, fmt: str, plot: bool) -> tuple[float, float]:
@@ -83,8 +68,7 @@ def main() -> int:
     ap.add_argument("--max-exp", type=int, default=7, help="largest run: 10^N steps (default 7)")
     args = ap.parse_args()
     exps = [3, 4] if args.quick else list(range(4, args.max_exp + 1))
-    print(f"# {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; {_machine()}")
-    print(f"# load average before: {_load()}")
+    info = RunInfo()
     flags = f"--format {args.format}" + ("" if args.plot else " --no-plot")
     print(f"# unstick run paper-spring --transport sil --step 10/N {flags} (/usr/bin/time -v)")
     print(f"{'steps N':>10}  {'peak RSS [MiB]':>14}  {'growth [MiB]':>12}  {'wall [s]':>9}")
@@ -96,7 +80,7 @@ def main() -> int:
         base = rss if base is None else base
         worst = max(worst, rss - base)
         print(f"{steps:>10}  {rss:>14.1f}  {rss - base:>12.1f}  {wall:>9.1f}", flush=True)
-    print(f"# load average after: {_load()}")
+    info.finish()
     verdict = "yes" if worst <= TARGET_MIB else "NO"
     print(f"# flat within {TARGET_MIB:g} MiB from 10^{exps[0]} to 10^{exps[-1]}: {verdict}")
     return 0

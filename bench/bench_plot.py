@@ -14,7 +14,6 @@ the figure cost before the envelope).
 from __future__ import annotations
 
 import argparse
-import os
 import statistics
 import sys
 import tempfile
@@ -22,6 +21,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from benchinfo import RunInfo
 from unstick.envelope import envelope_of
 from unstick.master import run_scenario
 from unstick.plots import PIXEL_COLUMNS, render, time_span
@@ -32,22 +32,6 @@ SCENARIO = "paper-spring-disturbed"
 TARGET_S = 0.5
 #: CPU seconds of each _time_render call, in call order.
 CPU_TIMES: list[float] = []
-
-
-def _machine() -> str:
-    model = "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return f"{model}, {os.cpu_count()} CPUs"
-
-
-def _load() -> str:
-    return " ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
 def _run(rows: int) -> RunResult:
@@ -74,8 +58,7 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args()
     rows, repeat = (10_001, 2) if args.quick else (args.rows, args.repeat)
-    print(f"# {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; {_machine()}")
-    print(f"# load average before: {_load()}")
+    info = RunInfo()
     with tempfile.TemporaryDirectory(prefix="bench-plot-") as tmp:
         out = Path(tmp)
         short = run_scenario(load_scenario(SCENARIO), "sil")
@@ -112,7 +95,7 @@ def main() -> int:
         f"# ratio to the {short.steps + 1}-row baseline: {t_long / t_short:.2f}x; "
         f"speed-up over every row: {t_every / t_long:.1f}x; PNG {size} B"
     )
-    print(f"# load average after: {_load()}")
+    info.finish()
     print(f"# PNG of {rows} rows <= {TARGET_S} s: {'yes' if t_long <= TARGET_S else 'NO'}")
     return 0
 

@@ -28,24 +28,10 @@ import tempfile
 import time
 from pathlib import Path
 
+from benchinfo import RunInfo
+
 TARGET = 1.5
 HEAVY = ("pandas", "matplotlib", "cantools", "can", "dask", "pyarrow", "scipy")
-
-
-def _machine() -> str:
-    model = "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return f"{model}, {os.cpu_count()} CPUs"
-
-
-def _load() -> str:
-    return " ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
 def _timed(cmd: list[str]) -> tuple[float, float]:
@@ -83,8 +69,7 @@ def main() -> int:
     args = ap.parse_args()
     repeat = 2 if args.quick else args.repeat
     exe = shutil.which("unstick") or str(Path(sys.executable).with_name("unstick"))
-    print(f"# {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; {_machine()}")
-    print(f"# load average before: {_load()}")
+    info = RunInfo()
     floor = [sys.executable, "-c", "import numpy, fmpy"]
     walls: dict[str, list[float]] = {"run": [], "floor": []}
     cpus: dict[str, list[float]] = {"run": [], "floor": []}
@@ -115,7 +100,7 @@ def main() -> int:
         f"{c['run'] / c['floor']:.2f}x (target <= {TARGET}x)"
     )
     print(f"# heavy packages imported by the run (-X importtime): {heavy or 'none'}")
-    print(f"# load average after: {_load()}")
+    info.finish()
     return 0
 
 
