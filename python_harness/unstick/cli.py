@@ -90,8 +90,12 @@ def _cmd_free(args: argparse.Namespace) -> int:
             sticks.append((float(match.group(1)), float(match.group(2))))
 
     try:
-        with Plant(parameters=sc.plant_parameters(), logger=on_log, log_events=True) as plant:
-            plant.set_inputs(u=sc.u, w=sc.w)
+        with Plant(
+            parameters=sc.plant_parameters(),
+            inputs=sc.plant_inputs(),
+            logger=on_log,
+            log_events=True,
+        ) as plant:
             for n in range(n_steps):
                 plant.do_step(n * args.step, args.step)
             out = plant.outputs()

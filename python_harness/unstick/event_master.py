@@ -46,9 +46,9 @@ def cosimulate_events(
             fmi_version=3,
             early_return=True,
             parameters=scenario.plant_parameters(),
+            inputs=scenario.plant_inputs(),
             start_time=0.0,
         ) as plant:
-            plant.set_inputs(u=scenario.u, w=scenario.w)
             x, v, stuck, mode, stick_events = plant.sample()
             rec.sample(0, x, v, stuck, mode)
             pacer = Pacer(h, False, timeout_s)

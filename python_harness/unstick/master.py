@@ -163,9 +163,11 @@ def cosimulate(
     silence = SilenceWatch(backend.transport, realtime)
     try:
         with Plant(
-            parameters=scenario.plant_parameters(), start_time=0.0, fmi_version=fmi_version
+            parameters=scenario.plant_parameters(),
+            inputs=scenario.plant_inputs(),
+            start_time=0.0,
+            fmi_version=fmi_version,
         ) as plant:
-            plant.set_inputs(u=scenario.u, w=scenario.w)
             x, v, stuck, mode, stick_events = plant.sample()
             rec.sample(0, x, v, stuck, mode)
             pending = 0.0

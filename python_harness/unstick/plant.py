@@ -238,6 +238,9 @@ class Plant:
     ``fmu_path``: an FMU file (default: the installed one of ``fmi_version``, 2 unless given);
     ``parameters`` maps docs/spec.md §4 parameter names to values; ``logger`` receives every log
     line ``(status, category, message)``; ``log_events`` enables the ``logEvents`` category.
+    ``inputs`` (``u``, ``w``) are set in Initialization Mode, so that the initial state (stuck or
+    slipping, and a stuck initial state's stick event) is that of these inputs, not of their
+    start values.
     ``early_return`` (FMI 3.0 only) instantiates with Event Mode and early return: every step
     stops at the next friction mode switch, the plant then sits in Event Mode at that instant
     (inputs and impulses set there act from that time on) until the next :meth:`do_step`.
@@ -252,6 +255,7 @@ class Plant:
         log_events: bool = False,
         fmi_version: int | None = None,
         early_return: bool = False,
+        inputs: Mapping[str, float] | None = None,
     ) -> None:
         if fmu_path is not None:
             self._path = Path(fmu_path)
@@ -281,6 +285,7 @@ class Plant:
         self._vars = extracted.variables  # shared by the Plants of this FMU: read only
         self._vr: dict[str, int] = extracted.vr
         self._parameters: dict[str, float] = {}
+        self._inputs: dict[str, float] = {}
         self._start_time = float(start_time)
         self._seq = 0
         self.time = float(start_time)
@@ -304,7 +309,7 @@ class Plant:
             except Exception as exc:  # fmpy raises a bare Exception when instantiation fails
                 raise PlantError(f"instantiate failed ({exc})", list(self._pending)) from None
             self._c = self._fmu.component
-            self._initialize(parameters or {})
+            self._initialize(parameters or {}, inputs or {})
         except BaseException:
             self.close()
             raise
@@ -435,12 +440,15 @@ class Plant:
         except KeyError:
             raise PlantError(f"unknown FMU variable {name!r}", []) from None
 
-    def _initialize(self, parameters: Mapping[str, float]) -> None:
-        params = dict(parameters)
-        for name in params:
-            var = self._vars.get(name)
-            if var is None or var.causality != "parameter":
-                raise PlantError(f"{name!r} is not a parameter of the plant FMU", [])
+    def _initialize(self, parameters: Mapping[str, float], inputs: Mapping[str, float]) -> None:
+        """Set ``parameters`` before and ``inputs`` in Initialization Mode, so that the initial
+        state (stuck or not, the first stick event) is that of the run's own inputs."""
+        params, ins = dict(parameters), dict(inputs)
+        for names, causality in ((params, "a parameter"), (ins, "an input")):
+            for name in names:
+                var = self._vars.get(name)
+                if var is None or var.causality != causality.split()[1]:
+                    raise PlantError(f"{name!r} is not {causality} of the plant FMU", [])
         if self.fmi_version < 3:
             self._call("setupExperiment", lambda f: f.setupExperiment(startTime=self._start_time))
         categories = ["logStatusWarning", "logStatusError"]
@@ -458,10 +466,14 @@ class Plant:
             )
         else:
             self._call("enterInitializationMode", lambda f: f.enterInitializationMode())
+        for name, value in ins.items():
+            vr = self._ref(name)
+            self._call(f"set {name}", lambda f, vr=vr, value=value: self._set_real([vr], [value]))
         self._call("exitInitializationMode", lambda f: f.exitInitializationMode())
         self._initialized = True
         self._event_mode = self.early_return  # with Event Mode, initialization ends there
         self._parameters = params
+        self._inputs = ins
         self._seq = 0
         self.time = self._start_time
 
@@ -660,13 +672,19 @@ class Plant:
         """Any Real (FMI 3.0: Float64) variable by name."""
         return float(self._call(f"get {name}", lambda f: self._get_real([self._ref(name)]))[0])
 
-    def reset(self, parameters: Mapping[str, float] | None = None) -> None:
-        """fmiXReset and re-initialize (with the same parameters unless new ones are given)."""
+    def reset(
+        self,
+        parameters: Mapping[str, float] | None = None,
+        inputs: Mapping[str, float] | None = None,
+    ) -> None:
+        """fmiXReset and re-initialize (with the same parameters and initial inputs unless new
+        ones are given)."""
         params = self._parameters if parameters is None else parameters
+        ins = self._inputs if inputs is None else inputs
         self._call("reset", lambda f: f.reset())
         self._initialized = False
         self._event_mode = False
-        self._initialize(params)
+        self._initialize(params, ins)
 
     def save_state(self) -> bytes:
         """Serialized FMU state, restorable with :meth:`restore_state` (also in another Plant of

@@ -92,6 +92,11 @@ class Scenario:
         """The FMU parameters to set: the file's and overrides'."""
         return dict(self.plant)
 
+    def plant_inputs(self) -> dict[str, float]:
+        """The FMU's inputs for a run: the constant force ``u`` and the constant external
+        disturbance ``w`` (N; the internal sine is a parameter). Set in Initialization Mode."""
+        return {"u": self.u, "w": self.w}
+
     def plant_value(self, name: str) -> float:
         """A plant parameter's effective value (the FMU default where the scenario is silent)."""
         return float(self.plant_parameters().get(name, plant_variables().parameters[name]))

@@ -104,8 +104,9 @@ def simulate(
     refused = 0
     t_plant = t_ctrl = 0.0
     start = time.perf_counter()
-    with Plant(parameters=scenario.plant_parameters()) as plant:
-        plant.set_inputs(u=u_ext, w=scenario.w)
+    with Plant(
+        parameters=scenario.plant_parameters(), inputs={"u": u_ext, "w": scenario.w}
+    ) as plant:
         for n in range(rows):
             c0 = time.perf_counter()
             out = plant.outputs()

@@ -163,15 +163,19 @@ class RunWorker:
 
     # -- the plant kept between runs ------------------------------------------------------------
 
-    def _plant_for(self, parameters: Mapping[str, float]) -> Plant:
-        """The worker's plant, reset to ``parameters`` (created on first use)."""
+    def _plant_for(self, parameters: Mapping[str, float], inputs: Mapping[str, float]) -> Plant:
+        """The worker's plant, reset to ``parameters`` and initial ``inputs`` (created on first
+        use)."""
         if self._plant is None:
             self.plants_created += 1
             self._plant = Plant(
-                fmi_version=self.fmi, early_return=self.event_driven, parameters=parameters
+                fmi_version=self.fmi,
+                early_return=self.event_driven,
+                parameters=parameters,
+                inputs=inputs,
             )
         else:
-            self._plant.reset(parameters)
+            self._plant.reset(parameters, inputs)
         return self._plant
 
     def close(self) -> None:
@@ -218,8 +222,7 @@ class RunWorker:
         tol = float(sc.controller.get("tolerance", 0.0))
         tally = _Tally(sc.setpoint, max(tol, MIN_BAND))
         silence = SilenceWatch(backend.transport, False)
-        plant = self._plant_for(sc.plant_parameters())
-        plant.set_inputs(u=sc.u, w=sc.w)
+        plant = self._plant_for(sc.plant_parameters(), sc.plant_inputs())
         x, _v, stuck, _mode, _sticks = plant.sample()
         tally.initial(x, stuck)
         if self.event_driven:
