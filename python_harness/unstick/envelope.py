@@ -34,9 +34,12 @@ def _concat(parts: list[Columns]) -> Columns:
 
 
 def _first_per_group(mask: np.ndarray, gid: np.ndarray) -> np.ndarray:
-    """Index of the first True of ``mask`` in each group (groups without one: none)."""
+    """Index of the first True of ``mask`` in each group (groups without one: none); ``gid``
+    is non-decreasing (the groups are runs of consecutive rows), so no sort is needed."""
     idx = np.flatnonzero(mask)
-    _, first = np.unique(gid[idx], return_index=True)
+    g = gid[idx]
+    first = np.ones(len(idx), dtype=bool)
+    first[1:] = g[1:] != g[:-1]
     return idx[first]
 
 
@@ -57,7 +60,11 @@ class EnvelopeAccumulator:
 
     def _column_of(self, t: np.ndarray) -> np.ndarray:
         col = np.floor(t * self.columns / self.t_end)
-        return np.clip(np.nan_to_num(col, nan=0.0), 0, self.columns - 1).astype(np.int64)
+        nan = np.isnan(col)
+        if nan.any():
+            col[nan] = 0.0
+        np.clip(col, 0, self.columns - 1, out=col)
+        return col.astype(np.int64)
 
     def _events(self, cols: Columns) -> np.ndarray:
         """Rows of this chunk that are event samples, given the previous chunk's last row."""
@@ -101,7 +108,7 @@ class EnvelopeAccumulator:
         for q in EXTREMES:
             values = rows[q]
             for reduce in (np.fmin, np.fmax):
-                extreme = np.repeat(reduce.reduceat(values, starts), sizes)
+                extreme = reduce.reduceat(values, starts)[gid]
                 picks.append(_first_per_group(values == extreme, gid))
         kept = np.unique(np.concatenate(picks))
         last_group = len(starts) - 1
