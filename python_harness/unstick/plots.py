@@ -1,9 +1,10 @@
-"""The figure of one run, in the manner of the paper's Figs. 5-8: position and velocity over
-time, the phase portrait with the velocity jumps dotted, and the impulses.
+"""The figure of one run, in the manner of the paper's Figs. 5-8: position, velocity (with the
+velocity jumps dotted) and the impulses over one time axis, and the phase portrait.
 
 It draws the run's envelope (:mod:`unstick.envelope`): at most a few rows per pixel column of
 the figure plus every event sample, so drawing costs the figure's pixels, not the run's rows.
 matplotlib is imported only here, when a figure is drawn (``--no-plot`` never imports it).
+What the fixed cost is made of, and what was cut, is in docs/performance.md ("Memory and plots").
 """
 
 from __future__ import annotations
@@ -28,13 +29,21 @@ else:
 TITLE_LIMIT = 120
 #: The figure: size in inches and resolution.
 FIG_SIZE = (11.0, 7.5)
-DPI = 110
+DPI = 100
 #: Fixed margins (figure fractions): a constrained layout measures every text again and again.
-MARGINS = {"left": 0.07, "right": 0.93, "bottom": 0.07, "top": 0.9, "wspace": 0.28, "hspace": 0.32}
+MARGINS = {"left": 0.07, "right": 0.93, "bottom": 0.07, "top": 0.9, "wspace": 0.3, "hspace": 0.2}
 #: zlib level of the PNG (1: fast; the figure is flat colour, it compresses well anyway).
 PNG_COMPRESSION = 1
+#: Colours of the PNG's palette: a figure of flat colours and their anti-aliased edges fits in
+#: 256, and a palette image is written without PNG's per-row filter search (a third of the cost
+#: of an RGBA figure is that search).
+PNG_COLOURS = 256
 #: Ticks per axis at most (each tick is a line, a label and a grid line: they cost most).
-TICKS = 5
+TICKS = 4
+#: matplotlib settings while the figure is drawn: unhinted glyphs (FreeType's TrueType hinting
+#: interpreter cost a tenth of the figure; at this size the text reads the same), and the grid
+#: from the start (``Axes.grid`` afterwards restyles every tick already made).
+RC = {"text.hinting": "no_hinting", "axes.grid": True, "grid.alpha": 0.3}
 #: Pixel columns of the figure: the envelope's resolution in time.
 PIXEL_COLUMNS = round(FIG_SIZE[0] * DPI)
 
@@ -81,6 +90,35 @@ def _segments(
     return pieces, jumps
 
 
+def _joined(
+    pieces: list[tuple[np.ndarray, np.ndarray, np.ndarray]],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The pieces (t, x, v) as one polyline each, a NaN row between two pieces (matplotlib
+    breaks a line at NaN): one artist per panel instead of one per piece."""
+    gap = np.array([np.nan])
+    parts: tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray]] = ([], [], [])
+    for i, piece in enumerate(pieces):
+        for out, a in zip(parts, piece, strict=True):
+            if i:
+                out.append(gap)
+            out.append(a)
+    t, x, v = (np.concatenate(p) for p in parts)
+    return t, x, v
+
+
+def _jump_lines(
+    jumps: list[tuple[float, float, float, float]],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The velocity jumps (t, x, v_before, v_after) as vertical segments of one polyline:
+    (t, t, NaN), (x, x, NaN), (v_before, v_after, NaN) per jump."""
+    j = np.asarray(jumps, dtype=float)
+    nan = np.full(len(j), np.nan)
+    t = np.column_stack((j[:, 0], j[:, 0], nan)).ravel()
+    x = np.column_stack((j[:, 1], j[:, 1], nan)).ravel()
+    v = np.column_stack((j[:, 2], j[:, 3], nan)).ravel()
+    return t, x, v
+
+
 def _emptiest_corner(
     ax: Axes, pieces: list[tuple[np.ndarray, np.ndarray, np.ndarray]]
 ) -> tuple[float, ...]:
@@ -114,16 +152,15 @@ def _zoom(
     half_x = 1.2 * max(abs(x - r) for x in xs) or 1e-3
     top_v = 1.2 * max(abs(v) for v in vs) or 1e-3
     ins = ax.inset_axes(_emptiest_corner(ax, pieces))
-    for _, xx, vv in pieces:
-        ins.plot(xx, vv, color="C2", lw=1.0)
-    for _, xj, vb, va in jumps:
-        ins.plot([xj, xj], [vb, va], ":", color="k", lw=1.0)
+    _, xx, vv = _joined(pieces)
+    ins.plot(xx, vv, color="C2", lw=1.0)
+    _, xj, vj = _jump_lines(jumps)
+    ins.plot(xj, vj, ":", color="k", lw=1.0)
     ins.plot([r], [0.0], "k+", ms=8)
     ins.set_xlim(r - half_x, r + half_x)
     ins.set_ylim(-top_v, top_v)
     ins.tick_params(labelsize=7)
     ins.set_title("zoom: impulses", fontsize=7, y=1.0)
-    ins.grid(True, alpha=0.3)
 
 
 def _plain(text: str) -> str:
@@ -132,65 +169,77 @@ def _plain(text: str) -> str:
 
 
 def render(result: RunResult, path: Path) -> None:
-    """Write the run's figure to ``path`` as PNG, atomically."""
+    """Write the run's figure to ``path`` as a 256-colour PNG, atomically."""
+    import matplotlib
+
+    with matplotlib.rc_context(RC):
+        _render(result, path)
+
+
+def _render(result: RunResult, path: Path) -> None:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+    from PIL import Image
 
     sc = result.scenario
     rows = plot_rows(result)
     pieces, jumps = _segments(rows, sc.plant_value("m"))
-    fig = Figure(figsize=FIG_SIZE)
-    fig.subplots_adjust(**MARGINS)
-    FigureCanvasAgg(fig)
-    axes = fig.subplots(2, 2)
-    ax_x, ax_v, ax_ph, ax_p = axes[0, 0], axes[1, 0], axes[0, 1], axes[1, 1]
-    for tt, xx, vv in pieces:
-        ax_x.plot(tt, xx, color="C0", lw=1.4)
-        ax_v.plot(tt, vv, color="C1", lw=1.4)
-        ax_ph.plot(xx, vv, color="C2", lw=1.4)
-    for tj, xj, vb, va in jumps:
-        ax_v.plot([tj, tj], [vb, va], ":", color="C1", lw=1.2)
-        ax_ph.plot([xj, xj], [vb, va], ":", color="k", lw=1.2)
+    fig = Figure(figsize=FIG_SIZE, dpi=DPI)
+    canvas = FigureCanvasAgg(fig)
+    grid = fig.add_gridspec(3, 2, **MARGINS)
+    ax_x = fig.add_subplot(grid[0, 0])
+    ax_v = fig.add_subplot(grid[1, 0], sharex=ax_x)
+    ax_p = fig.add_subplot(grid[2, 0], sharex=ax_x)
+    ax_ph = fig.add_subplot(grid[:, 1])
+    tt, xx, vv = _joined(pieces)  # one line per panel: NaN breaks it between the pieces
+    ax_x.plot(tt, xx, color="C0", lw=1.4)
+    ax_v.plot(tt, vv, color="C1", lw=1.4)
+    ax_ph.plot(xx, vv, color="C2", lw=1.4)
     if jumps:
+        tj, xj, vj = _jump_lines(jumps)
+        ax_v.plot(tj, vj, ":", color="C1", lw=1.2)
+        ax_ph.plot(xj, vj, ":", color="k", lw=1.2)
         v_all = np.concatenate([p[2] for p in pieces])
         v_span = float(v_all.max() - v_all.min()) or 1.0
         if max(abs(va) for _, _, _, va in jumps) < 0.25 * v_span:  # too small to see
             _zoom(ax_ph, pieces, jumps, sc.setpoint)
     r = sc.setpoint
     ax_x.axhline(r, color="0.6", lw=0.8, ls="--")
-    ax_x.set(xlabel="time t [s]", ylabel="position x [m]")
-    ax_x.set_title("position", y=1.0)
+    ax_x.set_ylabel("position x [m]")
     ax_v.axhline(0.0, color="0.6", lw=0.8)
-    ax_v.set(xlabel="time t [s]", ylabel="velocity v [m/s]")
-    ax_v.set_title("velocity (jumps dotted)", y=1.0)
+    ax_v.set_ylabel("velocity v [m/s]")
     ax_ph.plot([r], [0.0], "k+", ms=10)
-    ax_ph.set(
-        xlabel="position x [m]",
-        ylabel="velocity v [m/s]",
-    )
+    ax_ph.set(xlabel="position x [m]", ylabel="velocity v [m/s]")
     ax_ph.set_title("phase portrait (velocity jumps dotted)", y=1.0)
     times, values = result.impulse_times, result.impulse_values
     if values:
         ax_p.stem(times, values, basefmt=" ")
     ax_p.axhline(0.0, color="0.6", lw=0.8)
-    ax_p.set_xlim(ax_x.get_xlim())
     ax_p.set(xlabel="time t [s]", ylabel="impulse p [N·s]")
-    ax_p.set_title(f"impulses ({len(values)})", y=1.0)  # a fixed y: no layout pass per title
-    if values:
-        top = 1.15 * max(abs(p) for p in values)
-        ax_p.set_ylim(-top, top)
-    if sc.disturbance_bound > 0:
-        ax_w = ax_p.twinx()
-        ax_w.plot(rows["time"], rows["w"], color="0.5", lw=0.8, alpha=0.7)
-        ax_w.set_ylim(-1.15 * sc.disturbance_bound, 1.15 * sc.disturbance_bound)
-        ax_w.set_ylabel("disturbance w [N] (grey)", color="0.4")
-        ax_w.locator_params(nbins=TICKS)
+    top = 1.15 * max(abs(p) for p in values) if values else 1.0
+    ax_p.set_ylim(-top, top)
+    ax_x.set_title(  # a fixed y: no layout pass per title
+        f"position, velocity (jumps dotted), impulses ({len(values)})", y=1.0
+    )
+    bound = sc.disturbance_bound
+    if bound > 0:  # w drawn into the impulse panel, |w| = alpha0 at 2/3 of its half-height
+        scale = top / (1.5 * bound)
+        ax_p.plot(rows["time"], rows["w"] * scale, color="0.5", lw=0.8, zorder=1.5)
+        ax_p.text(
+            0.99, 0.97, f"grey: disturbance w, |w| ≤ {bound:.3g} N", color="0.4", fontsize=8,
+            ha="right", va="top", transform=ax_p.transAxes,
+        )  # fmt: skip
+    for ax in (ax_x, ax_v):
+        ax.tick_params(labelbottom=False)  # the time axis is labelled once, at the bottom
     for ax in (ax_x, ax_v, ax_ph, ax_p):
-        ax.grid(True, alpha=0.3)
         ax.locator_params(nbins=TICKS)
     state = "converged" if result.converged else "not converged"
     final = f"final x = {result.final_x:.3g} m, {state}"
     name, description = (_plain(shorten(t, TITLE_LIMIT)) for t in (sc.name, sc.description))
     fig.suptitle(f"{name} [{result.transport}] — {final}\n{description}", fontsize=10)
+    canvas.draw()
+    size = canvas.get_width_height()
+    rgba = Image.frombuffer("RGBA", size, canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
+    image = rgba.convert("RGB").quantize(PNG_COLOURS, method=Image.Quantize.FASTOCTREE)
     with atomic_path(Path(path)) as tmp:
-        fig.savefig(tmp, format="png", dpi=DPI, pil_kwargs={"compress_level": PNG_COMPRESSION})
+        image.save(tmp, format="png", compress_level=PNG_COMPRESSION)
