@@ -216,7 +216,7 @@ def _render(result: RunResult, path: Path) -> None:
         ax_p.stem(times, values, basefmt=" ")
     ax_p.axhline(0.0, color="0.6", lw=0.8)
     ax_p.set(xlabel="time t [s]", ylabel="impulse p [N·s]")
-    top = 1.15 * max(abs(p) for p in values) if values else 1.0
+    top = 1.4 * max(abs(p) for p in values) if values else 1.0  # headroom for the w legend
     ax_p.set_ylim(-top, top)
     ax_x.set_title(  # a fixed y: no layout pass per title
         f"position, velocity (jumps dotted), impulses ({len(values)})", y=1.0
