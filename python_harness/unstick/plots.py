@@ -38,6 +38,10 @@ PNG_COMPRESSION = 1
 #: 256, and a palette image is written without PNG's per-row filter search (a third of the cost
 #: of an RGBA figure is that search).
 PNG_COLOURS = 256
+#: The palette is chosen from every 4th pixel of every 4th row (nearest, not averaged: the colours
+#: that are there), then every pixel is mapped to it: half the cost of an octree of all pixels,
+#: the same mean error (3-4 levels of 255 on the figure's non-white pixels).
+PALETTE_STRIDE = 4
 #: Ticks per axis at most (each tick is a line, a label and a grid line: they cost most).
 TICKS = 4
 #: matplotlib settings while the figure is drawn: unhinted glyphs (FreeType's TrueType hinting
@@ -240,6 +244,13 @@ def _render(result: RunResult, path: Path) -> None:
     canvas.draw()
     size = canvas.get_width_height()
     rgba = Image.frombuffer("RGBA", size, canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
-    image = rgba.convert("RGB").quantize(PNG_COLOURS, method=Image.Quantize.FASTOCTREE)
+    rgb = rgba.convert("RGB")
+    width, height = size  # the palette: an octree of every PALETTE_STRIDE-th pixel's colour
+    sample = rgb.resize(
+        (max(1, width // PALETTE_STRIDE), max(1, height // PALETTE_STRIDE)),
+        Image.Resampling.NEAREST,
+    )
+    palette = sample.quantize(PNG_COLOURS, method=Image.Quantize.FASTOCTREE)
+    image = rgb.quantize(palette=palette, dither=Image.Dither.NONE)
     with atomic_path(Path(path)) as tmp:
         image.save(tmp, format="png", compress_level=PNG_COMPRESSION)
