@@ -41,7 +41,6 @@ import json
 import os
 import platform
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -51,13 +50,9 @@ from pathlib import Path
 from typing import Any
 
 import can
-from benchinfo import cpu_model, load_average, write_json
+from benchinfo import build_cg_lib, callgrind_windows, cpu_model, load_average, write_json
 
 SCENARIO = "paper-spring"
-CG_SOURCE = """#include <valgrind/callgrind.h>
-void bench_cg_on(void) { CALLGRIND_ZERO_STATS; CALLGRIND_START_INSTRUMENTATION; }
-void bench_cg_off(void) { CALLGRIND_STOP_INSTRUMENTATION; CALLGRIND_DUMP_STATS_AT("window"); }
-"""
 
 
 # ---- the measured workloads (run in this process, or in a callgrind child) ------------------
@@ -182,42 +177,15 @@ def cg_child(plan: list[tuple[str, int]], lib_path: str) -> int:
 def callgrind_ir(plan: list[tuple[str, int]], lib: Path, tmp: Path) -> list[int]:
     """Instructions (Ir) of one measured call of each (kind, steps) of ``plan``, all in one
     child process under callgrind."""
-    out = tmp / "cg.out"
     spec = ",".join(f"{kind}:{steps}" for kind, steps in plan)
-    proc = subprocess.run(
-        [
-            "valgrind",
-            "--tool=callgrind",
-            "--instr-atstart=no",
-            f"--callgrind-out-file={out}",
-            sys.executable,
-            str(Path(__file__).resolve()),
-            "--cg-child",
-            spec,
-            str(lib),
-        ],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    if proc.returncode != 0:
-        raise RuntimeError(f"callgrind child failed:\n{proc.stderr[-2000:]}")
-    counts = []
-    for i in range(1, len(plan) + 1):  # the client-request dumps: <out>.1, <out>.2, ...
-        text = Path(f"{out}.{i}").read_text()
-        totals = [ln for ln in text.splitlines() if ln.startswith("totals:")]
-        if not totals:
-            raise RuntimeError(f"no totals in callgrind dump {out}.{i}")
-        counts.append(int(totals[0].split()[1]))
-    return counts
+    script = Path(__file__).resolve()
+    return callgrind_windows(script, ["--cg-child", spec, str(lib)], len(plan), tmp)
 
 
 def bench_callgrind(quick: bool) -> dict[str, Any]:
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
-        src, lib = tmp / "cg.c", tmp / "libbenchcg.so"
-        src.write_text(CG_SOURCE)
-        subprocess.run(["cc", "-O2", "-shared", "-fPIC", "-o", str(lib), str(src)], check=True)
+        lib = build_cg_lib(tmp)
         sizes = {k: QUICK_SIZES if quick else v for k, v in KINDS.items()}
         plan = [(k, n) for k, (long, short) in sizes.items() for n in (long, short)]
         irs = dict(zip(plan, callgrind_ir(plan, lib, tmp), strict=True))

@@ -11,15 +11,22 @@ imported, and a first figure drawn, before any timing):
   taken from the rows when the figure is drawn, so its time is included (and shown apart).
 
 Baselines, timed the same way: the PNG of the scenario's own 10^3-row run (the figure's fixed
-cost; the ratio shows what the rows add) and, once, the PNG drawn through every row (what the
-figure cost before the envelope). Neither simulation is timed.
+cost; the ratio shows what the rows add; drawn alternately with the streamed run's) and, once,
+the PNG drawn through every row (what the figure cost before the envelope). Neither simulation
+is timed.
 
-    python bench/bench_plot.py [--quick] [--rows 1000001] [--repeat 5]
+Then, load-independent, the instructions (valgrind callgrind, counted only inside one warm
+``render`` call each) of the 10^3-row figure and of a streamed 10^4-row run's figure (its
+envelope is as large as the 10^6-row run's). ``--quick`` and ``--no-callgrind`` skip them.
+
+    python bench/bench_plot.py [--quick] [--rows 1000001] [--repeat 5] [--no-callgrind]
 """
 
 from __future__ import annotations
 
 import argparse
+import ctypes
+import shutil
 import statistics
 import sys
 import tempfile
@@ -27,7 +34,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from benchinfo import RunInfo
+from benchinfo import RunInfo, build_cg_lib, callgrind_windows
 from unstick.envelope import envelope_of
 from unstick.master import run_scenario
 from unstick.plots import PIXEL_COLUMNS, new_envelope, render, time_span
@@ -66,12 +73,65 @@ def _time_render(res: RunResult, out: Path, repeat: int) -> float:
     return statistics.median(times)
 
 
+def _time_pairs(a: RunResult, b: RunResult, out: Path, repeat: int) -> tuple[float, float]:
+    """Median wall seconds of ``render`` of ``a`` and of ``b``, drawn alternately ``repeat``
+    times (a shared machine's speed drifts over seconds: alternation shares the drift)."""
+    ta, tb, ca, cb = [], [], [], []
+    for _ in range(repeat):
+        for res, times, cpus in ((a, ta, ca), (b, tb, cb)):
+            c0, t0 = time.process_time(), time.perf_counter()
+            render(res, out / "fig.png")
+            times.append(time.perf_counter() - t0)
+            cpus.append(time.process_time() - c0)
+    CPU_TIMES.extend((statistics.median(ca), statistics.median(cb)))
+    return statistics.median(ta), statistics.median(tb)
+
+
+#: Rows of the streamed run whose figure callgrind counts (its envelope: as the 10^6-row run's).
+CG_ROWS = 10_001
+
+
+def cg_child(lib_path: str) -> int:
+    """Under callgrind: one warm figure of the 10^3-row run and one of a streamed CG_ROWS-row
+    run, each inside its own counting window."""
+    cg = ctypes.CDLL(lib_path)
+    with tempfile.TemporaryDirectory(prefix="bench-plot-cg-") as tmp:
+        out = Path(tmp)
+        short = run_scenario(load_scenario(SCENARIO), "sil")
+        streamed = _streamed(_long(CG_ROWS), out / "rows.csv")
+        for res in (short, streamed):
+            render(res, out / "fig.png")  # imports, font caches: outside the window
+            cg.bench_cg_on()
+            render(res, out / "fig.png")
+            cg.bench_cg_off()
+    return 0
+
+
+def callgrind_figures() -> tuple[int, int]:
+    """Instructions of one figure of the 10^3-row run and of the streamed CG_ROWS-row run."""
+    with tempfile.TemporaryDirectory(prefix="bench-plot-cg-") as d:
+        tmp = Path(d)
+        lib = build_cg_lib(tmp)
+        short, streamed = callgrind_windows(
+            Path(__file__).resolve(), ["--cg-child", str(lib)], 2, tmp
+        )
+    return short, streamed
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="10^4 rows, 2 repeats")
+    ap.add_argument("--quick", action="store_true", help="10^4 rows, 2 repeats, no callgrind")
     ap.add_argument("--rows", type=int, default=1_000_001, help="rows of the long run")
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--no-callgrind", action="store_true", help="skip the instruction counts")
+    ap.add_argument("--cg-child", metavar="LIB", help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.cg_child:
+        return cg_child(args.cg_child)
+    use_callgrind = not (args.quick or args.no_callgrind)
+    if use_callgrind and shutil.which("valgrind") is None:
+        print("bench_plot: valgrind is not installed (or use --no-callgrind)", file=sys.stderr)
+        return 2
     rows, repeat = (10_001, 2) if args.quick else (args.rows, args.repeat)
     info = RunInfo()
     with tempfile.TemporaryDirectory(prefix="bench-plot-") as tmp:
@@ -80,11 +140,10 @@ def main() -> int:
         t0 = time.perf_counter()
         render(short, out / "warm.png")  # imports matplotlib
         first = time.perf_counter() - t0
-        t_short = _time_render(short, out, repeat)
         streamed = _streamed(_long(rows), out / "rows.csv")
         (out / "rows.csv").unlink()
         assert streamed.envelope is not None and streamed.steps + 1 == rows
-        t_streamed = _time_render(streamed, out, repeat)
+        t_short, t_streamed = _time_pairs(short, streamed, out, repeat)
         size = (out / "fig.png").stat().st_size
         del streamed
         t0 = time.perf_counter()
@@ -117,6 +176,12 @@ def main() -> int:
         f"in memory {t_memory / t_short:.2f}x; speed-up over every row: "
         f"{t_every / t_memory:.1f}x; PNG {size} B"
     )
+    if use_callgrind:
+        ir_short, ir_streamed = callgrind_figures()
+        print(
+            f"# instructions (callgrind) of one figure: {ir_short:,} ({short.steps + 1} rows), "
+            f"{ir_streamed:,} (streamed {CG_ROWS} rows: its envelope)"
+        )
     info.finish()
     verdict = "yes" if t_streamed <= TARGET_S else "NO"
     print(f"# PNG of a {rows}-row run (streamed, as unstick run) <= {TARGET_S} s: {verdict}")
