@@ -18,13 +18,20 @@ from __future__ import annotations
 
 from unstick.backends import NO_IMPULSE, Backend
 from unstick.errors import UserError
-from unstick.master import LOCKSTEP_TIMEOUT_S, Pacer, Progress, SilenceWatch, plant_error_message
+from unstick.master import (
+    LOCKSTEP_TIMEOUT_S,
+    Pacer,
+    Progress,
+    SilenceWatch,
+    StepObserver,
+    plant_error_message,
+)
 from unstick.plant import Plant, PlantError
 from unstick.recorder import Recorder, RowSink
 from unstick.result import RunResult
 from unstick.scenario import Scenario
 
-__all__ = ["cosimulate_events"]
+__all__ = ["cosimulate_events", "event_steps"]
 
 
 def cosimulate_events(
@@ -40,7 +47,6 @@ def cosimulate_events(
     h, n_steps = scenario.step, scenario.n_steps
     rec = Recorder(scenario, n_steps, h, sink, events=True)
     silence = SilenceWatch(backend.transport, False)
-    do_steps = 0
     try:
         with Plant(
             fmi_version=3,
@@ -52,39 +58,9 @@ def cosimulate_events(
             x, v, stuck, mode, stick_events = plant.sample()
             rec.sample(0, x, v, stuck, mode)
             pacer = Pacer(h, False, timeout_s)
-            step, sample_plant, exchange = plant.step, plant.sample, backend.exchange
-            pending, seq, n, t = 0.0, 0, 1, 0.0
-            while n <= n_steps:
-                if pending != 0.0:
-                    plant.apply_impulse(pending)
-                    rec.add_impulse(n, pending)
-                    pending = 0.0
-                t_n = n * h
-                early = step(t, t_n - t)
-                do_steps += 1
-                x, v, stuck, mode, stick_events = sample_plant()
-                if early:
-                    t = plant.time
-                    rec.sample_at(t, x, v, stuck, mode)
-                    if not stuck:
-                        continue  # breakaway, reversal, crossing x0: recorded, not offered
-                else:
-                    t = t_n
-                    rec.sample(n, x, v, stuck, mode)
-                    if progress is not None:
-                        progress(n, n_steps)
-                    n += 1
-                seq += 1
-                ans = exchange(seq, t, x, stuck, timeout_s)
-                if ans is not NO_IMPULSE:
-                    if ans.missed:
-                        rec.missed += 1
-                        silence.missed(pacer.elapsed())
-                        continue
-                    rec.answer(ans)
-                    pending = ans.impulse
-                if not silence.answered:
-                    silence.heard()
+            stick_events, do_steps = event_steps(
+                plant, backend, rec, silence, pacer, n_steps, stick_events, progress
+            )
             rec.stick_events = stick_events
             wall = pacer.elapsed()
             silence.finish(n_steps, rec.missed)
@@ -94,3 +70,55 @@ def cosimulate_events(
     result = rec.result(backend.transport, pacer, wall)
     result.fmi_version = 3
     return result
+
+
+def event_steps(
+    plant: Plant,
+    backend: Backend,
+    rec: StepObserver,
+    silence: SilenceWatch,
+    pacer: Pacer,
+    n_steps: int,
+    stick_events: int,
+    progress: Progress | None = None,
+) -> tuple[int, int]:
+    """Grid steps 1..``n_steps`` of the event-driven master (module docstring) on an FMI 3.0
+    plant with early return that has been sampled at t_0, told to ``rec``; returns the FMU's
+    stick counter after the last step (``stick_events`` if there is none) and the doSteps
+    made."""
+    h, timeout_s = pacer.h, pacer.timeout_s
+    do_steps = 0
+    step, sample_plant, exchange = plant.step, plant.sample, backend.exchange
+    pending, seq, n, t = 0.0, 0, 1, 0.0
+    while n <= n_steps:
+        if pending != 0.0:
+            plant.apply_impulse(pending)
+            rec.add_impulse(n, pending)
+            pending = 0.0
+        t_n = n * h
+        early = step(t, t_n - t)
+        do_steps += 1
+        x, v, stuck, mode, stick_events = sample_plant()
+        if early:
+            t = plant.time
+            rec.sample_at(t, x, v, stuck, mode)
+            if not stuck:
+                continue  # breakaway, reversal, crossing x0: recorded, not offered
+        else:
+            t = t_n
+            rec.sample(n, x, v, stuck, mode)
+            if progress is not None:
+                progress(n, n_steps)
+            n += 1
+        seq += 1
+        ans = exchange(seq, t, x, stuck, timeout_s)
+        if ans is not NO_IMPULSE:
+            if ans.missed:
+                rec.missed += 1
+                silence.missed(pacer.elapsed())
+                continue
+            rec.answer(ans)
+            pending = ans.impulse
+        if not silence.answered:
+            silence.heard()
+    return stick_events, do_steps

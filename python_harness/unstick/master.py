@@ -12,10 +12,12 @@ wall clock (sample n is offered at wall time start + n·h) and waits for an answ
 next step is due; what arrives in time is applied at the start of that step, and the
 round-trip latency of every answer is recorded.
 
-The loop (:func:`cosimulate`) has three helpers, one job each: :class:`Pacer` (how long to wait
-for answer n), :class:`SilenceWatch` (when an ECU that never answered counts as silent) and
-:class:`~unstick.recorder.Recorder` (the rows and counters that become the
-:class:`~unstick.result.RunResult`; with a ``sink`` the rows stream to it).
+The loop (:func:`lockstep_steps`, run by :func:`cosimulate`) has three helpers, one job each:
+:class:`Pacer` (how long to wait for answer n), :class:`SilenceWatch` (when an ECU that never
+answered counts as silent) and a :class:`StepObserver` that is told every sample, impulse and
+answer -- :class:`~unstick.recorder.Recorder` (the rows and counters that become the
+:class:`~unstick.result.RunResult`; with a ``sink`` the rows stream to it), or a sweep run's
+running tally (:mod:`unstick.sweep.outcome`).
 """
 
 from __future__ import annotations
@@ -23,8 +25,9 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Protocol
 
-from unstick.backends import NO_IMPULSE, Backend, make_backend, parse_transport
+from unstick.backends import NO_IMPULSE, Answer, Backend, make_backend, parse_transport
 from unstick.errors import UserError, shorten
 from unstick.plant import Plant, PlantError
 from unstick.recorder import Recorder, RowSink
@@ -40,6 +43,26 @@ LOCKSTEP_TIMEOUT_S = 1.0
 PLANT_ERROR_LIMIT = 300
 
 Progress = Callable[[int, int], None]
+
+
+class StepObserver(Protocol):
+    """What the master loops report of a run, as it happens (:class:`~unstick.recorder.Recorder`
+    is one; a sweep run's tally is another)."""
+
+    #: unanswered samples so far (the loops count them here)
+    missed: int
+
+    def sample(self, n: int, x: float, v: float, stuck: bool, mode: int) -> None:
+        """The plant's outputs at the grid point t_n = n·h."""
+
+    def sample_at(self, t: float, x: float, v: float, stuck: bool, mode: int) -> None:
+        """The plant's outputs at an event instant t (event-driven master only)."""
+
+    def add_impulse(self, n: int, p: float) -> None:
+        """Impulse p (N·s) handed to the plant before step n (delivered at its start)."""
+
+    def answer(self, ans: Answer) -> None:
+        """An answer other than NO_IMPULSE and not missed (refused, or carrying an impulse)."""
 
 
 def run_scenario(
@@ -170,31 +193,10 @@ def cosimulate(
         ) as plant:
             x, v, stuck, mode, stick_events = plant.sample()
             rec.sample(0, x, v, stuck, mode)
-            pending = 0.0
             pacer = Pacer(h, realtime, timeout_s)
-            # the hot path: bound methods, one row per step, nothing built for an answer without
-            # news (NO_IMPULSE); Pacer only paces real time
-            step_sample, sample, exchange = plant.step_sample, rec.sample, backend.exchange
-            wait = pacer.answer_wait if realtime else None
-            for n in range(1, n_steps + 1):
-                if pending != 0.0:
-                    plant.apply_impulse(pending)
-                    rec.add_impulse(n, pending)
-                    pending = 0.0
-                x, v, stuck, mode, stick_events = step_sample((n - 1) * h, h)
-                sample(n, x, v, stuck, mode)
-                ans = exchange(n, n * h, x, stuck, timeout_s if wait is None else wait(n))
-                if progress is not None:
-                    progress(n, n_steps)
-                if ans is not NO_IMPULSE:
-                    if ans.missed:
-                        rec.missed += 1
-                        silence.missed(pacer.elapsed())
-                        continue
-                    rec.answer(ans)
-                    pending = ans.impulse
-                if not silence.answered:
-                    silence.heard()
+            stick_events = lockstep_steps(
+                plant, backend, rec, silence, pacer, n_steps, stick_events, progress
+            )
             rec.stick_events = stick_events
             wall = pacer.elapsed()
             silence.finish(n_steps, rec.missed)
@@ -203,6 +205,48 @@ def cosimulate(
     result = rec.result(backend.transport, pacer, wall)
     result.fmi_version = fmi_version
     return result
+
+
+def lockstep_steps(
+    plant: Plant,
+    backend: Backend,
+    rec: StepObserver,
+    silence: SilenceWatch,
+    pacer: Pacer,
+    n_steps: int,
+    stick_events: int,
+    progress: Progress | None = None,
+) -> int:
+    """Steps 1..``n_steps`` of the sampled master (module docstring) on a plant that has been
+    sampled at t_0, told to ``rec``; returns the FMU's stick counter after the last step
+    (``stick_events``, the counter at t_0, if there is none). ``pacer`` gives the step and, in
+    real time, the waits."""
+    h, timeout_s = pacer.h, pacer.timeout_s
+    pending = 0.0
+    # the hot path: bound methods, one row per step, nothing built for an answer without news
+    # (NO_IMPULSE); Pacer only paces real time
+    step_sample, sample, exchange = plant.step_sample, rec.sample, backend.exchange
+    wait = pacer.answer_wait if pacer.realtime else None
+    for n in range(1, n_steps + 1):
+        if pending != 0.0:
+            plant.apply_impulse(pending)
+            rec.add_impulse(n, pending)
+            pending = 0.0
+        x, v, stuck, mode, stick_events = step_sample((n - 1) * h, h)
+        sample(n, x, v, stuck, mode)
+        ans = exchange(n, n * h, x, stuck, timeout_s if wait is None else wait(n))
+        if progress is not None:
+            progress(n, n_steps)
+        if ans is not NO_IMPULSE:
+            if ans.missed:
+                rec.missed += 1
+                silence.missed(pacer.elapsed())
+                continue
+            rec.answer(ans)
+            pending = ans.impulse
+        if not silence.answered:
+            silence.heard()
+    return stick_events
 
 
 def plant_error_message(exc: PlantError) -> str:
@@ -216,4 +260,12 @@ def plant_error_message(exc: PlantError) -> str:
     return f"plant (FMU) error: {shorten(text, PLANT_ERROR_LIMIT)}"
 
 
-__all__ = ["LOCKSTEP_TIMEOUT_S", "SILENCE_LIMIT", "Progress", "cosimulate", "run_scenario"]
+__all__ = [
+    "LOCKSTEP_TIMEOUT_S",
+    "SILENCE_LIMIT",
+    "Progress",
+    "StepObserver",
+    "cosimulate",
+    "lockstep_steps",
+    "run_scenario",
+]

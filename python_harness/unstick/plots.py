@@ -47,7 +47,7 @@ TICKS = 4
 #: matplotlib settings while the figure is drawn: unhinted glyphs (FreeType's TrueType hinting
 #: interpreter cost a tenth of the figure; at this size the text reads the same), and the grid
 #: from the start (``Axes.grid`` afterwards restyles every tick already made).
-RC = {"text.hinting": "no_hinting", "axes.grid": True, "grid.alpha": 0.3}
+RC: dict[Any, Any] = {"text.hinting": "no_hinting", "axes.grid": True, "grid.alpha": 0.3}
 #: Pixel columns of the figure: the envelope's resolution in time.
 PIXEL_COLUMNS = round(FIG_SIZE[0] * DPI)
 
@@ -84,7 +84,7 @@ def _segments(
     pieces = []
     jumps = []
     start, start_v = 0, v[0]
-    for n in jumps_idx:
+    for n in jumps_idx.tolist():
         j = n - 1
         pieces.append((t[start : j + 1], x[start : j + 1], np.r_[start_v, v[start + 1 : j + 1]]))
         v_after = v[j] + impulse[n] / m
@@ -125,7 +125,7 @@ def _jump_lines(
 
 def _emptiest_corner(
     ax: Axes, pieces: list[tuple[np.ndarray, np.ndarray, np.ndarray]]
-) -> tuple[float, ...]:
+) -> tuple[float, float, float, float]:
     """Inset bounds (axes fraction) in the corner the trajectory crosses least."""
     ax.relim()
     ax.autoscale_view()

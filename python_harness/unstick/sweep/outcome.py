@@ -38,9 +38,16 @@ import math
 import os
 from collections.abc import Mapping
 
-from unstick.backends import NO_IMPULSE, Backend, make_backend, parse_transport
+from unstick.backends import Answer, Backend, make_backend, parse_transport
 from unstick.errors import UserError
-from unstick.master import LOCKSTEP_TIMEOUT_S, SilenceWatch, plant_error_message
+from unstick.event_master import event_steps
+from unstick.master import (
+    LOCKSTEP_TIMEOUT_S,
+    Pacer,
+    SilenceWatch,
+    lockstep_steps,
+    plant_error_message,
+)
 from unstick.plant import Plant, PlantError
 from unstick.scenario import Scenario, Value
 
@@ -84,15 +91,18 @@ def failed_outcome(message: str) -> dict[str, object]:
 
 
 class _Tally:
-    """The running outcome of one run: fed every recorded point (time, outputs, impulse
-    delivered in the step that led there), it keeps counters and the last stuck position only.
+    """The running outcome of one run, a :class:`unstick.master.StepObserver` of the masters'
+    loops: told every recorded point (time, outputs, and the impulse delivered in the step that
+    led there), it keeps counters and the last stuck position only.
 
     Stuck episodes are those of ``RunResult.stuck_positions``: a point starts one when it is
     stuck and the previous point was not, or an impulse was delivered in its step, or the
     position changed; the initial point (t = 0) never does."""
 
-    def __init__(self, setpoint: float, band: float) -> None:
-        self.r, self.band = setpoint, band
+    def __init__(self, setpoint: float, band: float, h: float) -> None:
+        self.r, self.band, self.h = setpoint, band, h
+        self.missed = self.refused = 0
+        self._delivered = 0.0  # the impulse handed to the plant before the coming point
         self.impulses = 0
         self.prev_stuck = False
         self.prev_x = math.nan
@@ -105,7 +115,24 @@ class _Tally:
         self.x, self.prev_x, self.prev_stuck, self.stuck = x, x, False, stuck
         self._band(0.0, x)
 
-    def point(self, t: float, x: float, stuck: bool, delivered: float) -> None:
+    # -- StepObserver -------------------------------------------------------------------------
+
+    def sample(self, n: int, x: float, v: float, stuck: bool, mode: int) -> None:
+        self.point(n * self.h, x, stuck)
+
+    def sample_at(self, t: float, x: float, v: float, stuck: bool, mode: int) -> None:
+        self.point(t, x, stuck)
+
+    def add_impulse(self, n: int, p: float) -> None:
+        self._delivered = p
+
+    def answer(self, ans: Answer) -> None:
+        self.refused += int(ans.refused)
+
+    # -----------------------------------------------------------------------------------------
+
+    def point(self, t: float, x: float, stuck: bool) -> None:
+        delivered, self._delivered = self._delivered, 0.0
         if delivered != 0.0:
             self.impulses += 1
         if stuck and (not self.prev_stuck or delivered != 0.0 or x != self.prev_x):
@@ -220,16 +247,22 @@ class RunWorker:
 
     def _run(self, sc: Scenario, backend: Backend) -> dict[str, object]:
         tol = float(sc.controller.get("tolerance", 0.0))
-        tally = _Tally(sc.setpoint, max(tol, MIN_BAND))
+        tally = _Tally(sc.setpoint, max(tol, MIN_BAND), sc.step)
         silence = SilenceWatch(backend.transport, False)
         plant = self._plant_for(sc.plant_parameters(), sc.plant_inputs())
-        x, _v, stuck, _mode, _sticks = plant.sample()
+        x, _v, stuck, _mode, stick_events = plant.sample()
         tally.initial(x, stuck)
+        pacer = Pacer(sc.step, False, LOCKSTEP_TIMEOUT_S)
+        # the loops of unstick run (unstick.event_master, unstick.master), told to the tally
         if self.event_driven:
-            missed, refused = self._events(sc, plant, backend, tally, silence)
+            args = (plant, backend, tally, silence, pacer, sc.n_steps, stick_events)
+            stick_events, self.last_do_steps = event_steps(*args)
         else:
-            missed, refused = self._sampled(sc, plant, backend, tally, silence)
-        silence.finish(sc.n_steps, missed)
+            stick_events = lockstep_steps(
+                plant, backend, tally, silence, pacer, sc.n_steps, stick_events
+            )
+            self.last_do_steps = sc.n_steps
+        silence.finish(sc.n_steps, tally.missed)
         x, _v, stuck, _mode, stick_events = plant.sample()
         q = sc.theorem_bound()
         entered = math.nan if tally.entered is None else float(tally.entered)
@@ -241,82 +274,10 @@ class RunWorker:
             "time_to_band": entered,
             "max_ratio": tally.max_ratio,
             "q": math.nan if q is None else q,
-            "refused": refused,
-            "missed": missed,
+            "refused": tally.refused,
+            "missed": tally.missed,
             "error": None,
         }
-
-    def _events(
-        self, sc: Scenario, plant: Plant, backend: Backend, tally: _Tally, silence: SilenceWatch
-    ) -> tuple[int, int]:
-        """The loop of :func:`unstick.event_master.cosimulate_events`, rows replaced by the
-        tally."""
-        h, n_steps = sc.step, sc.n_steps
-        missed = refused = do_steps = 0
-        step, sample, exchange, point = plant.step, plant.sample, backend.exchange, tally.point
-        pending, seq, n, t = 0.0, 0, 1, 0.0
-        while n <= n_steps:
-            delivered = 0.0
-            if pending != 0.0:
-                plant.apply_impulse(pending)
-                delivered, pending = pending, 0.0
-            t_n = n * h
-            early = step(t, t_n - t)
-            do_steps += 1
-            x, _v, stuck, _mode, _sticks = sample()
-            if early:
-                t = plant.time
-                point(t, x, stuck, delivered)
-                if not stuck:
-                    continue  # breakaway, reversal, crossing x0: recorded, not offered
-            else:
-                t = t_n
-                point(t, x, stuck, delivered)
-                n += 1
-            seq += 1
-            ans = exchange(seq, t, x, stuck, LOCKSTEP_TIMEOUT_S)
-            if ans is NO_IMPULSE:
-                silence.heard()
-                continue
-            if ans.missed:
-                missed += 1
-                silence.missed(0.0)
-                continue
-            silence.heard()
-            refused += int(ans.refused)
-            pending = ans.impulse
-        self.last_do_steps = do_steps
-        return missed, refused
-
-    def _sampled(
-        self, sc: Scenario, plant: Plant, backend: Backend, tally: _Tally, silence: SilenceWatch
-    ) -> tuple[int, int]:
-        """The loop of :func:`unstick.master.cosimulate` (lock-step), rows replaced by the
-        tally."""
-        h, n_steps = sc.step, sc.n_steps
-        missed = refused = 0
-        step_sample, exchange, point = plant.step_sample, backend.exchange, tally.point
-        pending = 0.0
-        for n in range(1, n_steps + 1):
-            delivered = 0.0
-            if pending != 0.0:
-                plant.apply_impulse(pending)
-                delivered, pending = pending, 0.0
-            x, _v, stuck, _mode, _sticks = step_sample((n - 1) * h, h)
-            point(n * h, x, stuck, delivered)
-            ans = exchange(n, n * h, x, stuck, LOCKSTEP_TIMEOUT_S)
-            if ans is NO_IMPULSE:
-                silence.heard()
-                continue
-            if ans.missed:
-                missed += 1
-                silence.missed(0.0)
-                continue
-            silence.heard()
-            refused += int(ans.refused)
-            pending = ans.impulse
-        self.last_do_steps = n_steps
-        return missed, refused
 
 
 _SHARED: dict[tuple[int, int, str, float | None, bool], RunWorker] = {}
