@@ -21,7 +21,10 @@ every frame a python-can message on python-can's ``virtual`` bus).
    - ``bus_floor``: the python-can part of one lock-step step and nothing else -- three frames
      (two out, one back) sent and received on python-can's virtual bus as python-can messages;
      ``bus_floor_busframe`` the same with :class:`unstick.can.wire.BusFrame` (the message
-     ``virtual`` sends, cheaper to copy). The gap ``virtual_exchange - bus_floor_busframe`` is
+     ``virtual`` sends, cheaper to copy); ``floor_deepcopy`` / ``floor_queue`` two parts of it,
+     alone: the three ``copy.deepcopy`` of a BusFrame ``VirtualBus.send`` makes, and the three
+     ``queue.Queue`` put/get pairs of its send and recv. The gap
+     ``virtual_exchange - bus_floor_busframe`` is
      what the codec, E2E, the node and the harness add.
 
 2. ``time`` -- ``sil`` and ``virtual`` measured alternately ``R`` times, the median of the
@@ -137,6 +140,36 @@ def bus_floor_steps(steps: int, busframe: bool) -> tuple[Callable[[], float], Ca
     return one, close
 
 
+def floor_part_steps(steps: int, part: str) -> tuple[Callable[[], float], Callable[[], None]]:
+    """One part of the bus floor for ``steps`` lock-step steps (three frames each), as
+    python-can's ``VirtualBus`` does it per frame and receiver: ``deepcopy`` --
+    ``copy.deepcopy`` of a :class:`unstick.can.wire.BusFrame` (``send``'s copy); ``queue`` --
+    ``queue.Queue.put`` then ``get(block=True, timeout=0.0)`` (``send``'s put, ``recv``'s get)."""
+    import copy
+    import queue
+
+    from unstick.can.wire import BusFrame
+
+    frame = BusFrame(arbitration_id=0x108, data=bytearray(8), is_extended_id=False)
+    q: queue.Queue[can.Message] = queue.Queue()
+
+    def one() -> float:
+        t0 = time.perf_counter()
+        if part == "deepcopy":
+            for _ in range(steps):
+                copy.deepcopy(frame)
+                copy.deepcopy(frame)
+                copy.deepcopy(frame)
+        else:
+            for _ in range(steps):
+                for _ in range(3):
+                    q.put(frame)
+                    q.get(block=True, timeout=0.0)
+        return time.perf_counter() - t0
+
+    return one, lambda: None
+
+
 #: kind -> steps of the long and of the short measured call (full size; --quick: 30 and 10)
 KINDS: dict[str, tuple[int, int]] = {
     "sil_step": (1000, 10),
@@ -145,6 +178,8 @@ KINDS: dict[str, tuple[int, int]] = {
     "virtual_exchange": (1100, 100),
     "bus_floor": (1100, 100),
     "bus_floor_busframe": (1100, 100),
+    "floor_deepcopy": (1100, 100),
+    "floor_queue": (1100, 100),
 }
 QUICK_SIZES = (30, 10)
 
@@ -154,6 +189,8 @@ def workload(kind: str, steps: int) -> tuple[Callable[[], Any], Callable[[], Non
         return run_steps(kind.removesuffix("_step"), steps), lambda: None
     if kind.endswith("_exchange"):
         return exchange_steps(kind.removesuffix("_exchange"), steps)
+    if kind.startswith("floor_"):
+        return floor_part_steps(steps, kind.removeprefix("floor_"))
     return bus_floor_steps(steps, busframe=kind.endswith("busframe"))
 
 
