@@ -25,6 +25,7 @@ from unstick.master import (
     SilenceWatch,
     StepObserver,
     plant_error_message,
+    take_answer,
 )
 from unstick.plant import Plant, PlantError
 from unstick.recorder import Recorder, RowSink
@@ -88,7 +89,7 @@ def event_steps(
     made."""
     h, timeout_s = pacer.h, pacer.timeout_s
     do_steps = 0
-    step, sample_plant, exchange = plant.step, plant.sample, backend.exchange
+    step, sample_plant, exchange, news = plant.step, plant.sample, backend.exchange, take_answer
     pending, seq, n, t = 0.0, 0, 1, 0.0
     while n <= n_steps:
         if pending != 0.0:
@@ -113,12 +114,7 @@ def event_steps(
         seq += 1
         ans = exchange(seq, t, x, stuck, timeout_s)
         if ans is not NO_IMPULSE:
-            if ans.missed:
-                rec.missed += 1
-                silence.missed(pacer.elapsed())
-                continue
-            rec.answer(ans)
-            pending = ans.impulse
-        if not silence.answered:
+            pending = news(ans, rec, silence, pacer)
+        elif not silence.answered:
             silence.heard()
     return stick_events, do_steps

@@ -226,6 +226,7 @@ def lockstep_steps(
     # the hot path: bound methods, one row per step, nothing built for an answer without news
     # (NO_IMPULSE); Pacer only paces real time
     step_sample, sample, exchange = plant.step_sample, rec.sample, backend.exchange
+    news = take_answer
     wait = pacer.answer_wait if pacer.realtime else None
     for n in range(1, n_steps + 1):
         if pending != 0.0:
@@ -238,15 +239,24 @@ def lockstep_steps(
         if progress is not None:
             progress(n, n_steps)
         if ans is not NO_IMPULSE:
-            if ans.missed:
-                rec.missed += 1
-                silence.missed(pacer.elapsed())
-                continue
-            rec.answer(ans)
-            pending = ans.impulse
-        if not silence.answered:
+            pending = news(ans, rec, silence, pacer)
+        elif not silence.answered:
             silence.heard()
     return stick_events
+
+
+def take_answer(ans: Answer, rec: StepObserver, silence: SilenceWatch, pacer: Pacer) -> float:
+    """An answer with news (not NO_IMPULSE), counted: a missed one in ``rec.missed`` and by
+    ``silence``, any other by ``rec.answer``; returns the impulse to deliver before the next
+    step (N·s; 0.0 when missed or not firing)."""
+    if ans.missed:
+        rec.missed += 1
+        silence.missed(pacer.elapsed())
+        return 0.0
+    rec.answer(ans)
+    if not silence.answered:
+        silence.heard()
+    return ans.impulse
 
 
 def plant_error_message(exc: PlantError) -> str:
@@ -268,4 +278,5 @@ __all__ = [
     "cosimulate",
     "lockstep_steps",
     "run_scenario",
+    "take_answer",
 ]

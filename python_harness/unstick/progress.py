@@ -9,7 +9,8 @@ from typing import TextIO
 
 class ProgressBar:
     """Callable ``(done, total)``; redraws at most every ``interval_s``; :meth:`close` ends the
-    line. Disabled (a no-op) when ``enabled`` is False."""
+    line. Disabled (a no-op) when ``enabled`` is False. The line is :meth:`text`'s: a subclass
+    that shows something else overrides only that."""
 
     def __init__(
         self,
@@ -24,9 +25,19 @@ class ProgressBar:
         self._stream = stream if stream is not None else sys.stderr
         self._width = width
         self._interval = interval_s
-        self._last = 0.0
+        self._last = -1.0
         self._start = time.perf_counter()
         self._drawn = False
+
+    def bar(self, frac: float) -> str:
+        """``width`` characters, ``#`` for the part done."""
+        filled = round(frac * self._width)
+        return "#" * filled + "-" * (self._width - filled)
+
+    def text(self, done: int, total: int, now: float) -> str:
+        """The line for ``done`` of ``total`` at ``now`` (``time.perf_counter()``)."""
+        frac = done / total if total else 1.0
+        return f"{self._label:<26} [{self.bar(frac)}] {frac:6.1%} {now - self._start:6.1f} s"
 
     def __call__(self, done: int, total: int) -> None:
         if not self._enabled:
@@ -35,10 +46,7 @@ class ProgressBar:
         if done < total and now - self._last < self._interval:
             return
         self._last = now
-        frac = done / total if total else 1.0
-        filled = round(frac * self._width)
-        bar = "#" * filled + "-" * (self._width - filled)
-        self._stream.write(f"\r{self._label:<26} [{bar}] {frac:6.1%} {now - self._start:6.1f} s")
+        self._stream.write("\r" + self.text(done, total, now))
         self._stream.flush()
         self._drawn = True
 

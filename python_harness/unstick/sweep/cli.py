@@ -5,57 +5,39 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
 from unstick.errors import shorten
+from unstick.progress import ProgressBar
 
 if TYPE_CHECKING:
     from unstick.sweep.runner import SweepStats
     from unstick.sweep.spec import SweepSpec
 
 
-class RunsBar:
+class RunsBar(ProgressBar):
     """``(done, total)`` → one line on stderr: runs done/total, runs/s and the ETA of this
-    invocation's runs; redrawn at most every ``interval_s``. A no-op unless ``enabled``."""
+    invocation's runs (counted from the first call: a resumed sweep starts part-done); redrawn
+    at most every ``interval_s``. A no-op unless ``enabled``."""
 
     def __init__(
         self, label: str, enabled: bool, stream: TextIO | None = None, interval_s: float = 0.2
     ) -> None:
-        self._label, self._enabled = label, enabled
-        self._stream = stream if stream is not None else sys.stderr
-        self._interval = interval_s
-        self._start: float | None = None
-        self._first = 0
-        self._last = -1.0
-        self._drawn = False
+        super().__init__(label, enabled, stream, width=24, interval_s=interval_s)
+        self._first: tuple[float, int] | None = None
 
-    def __call__(self, done: int, total: int) -> None:
-        if not self._enabled:
-            return
-        now = time.perf_counter()
-        if self._start is None:
-            self._start, self._first = now, done
-        if done < total and now - self._last < self._interval:
-            return
-        self._last = now
-        elapsed = now - self._start
-        rate = (done - self._first) / elapsed if elapsed > 0 else 0.0
+    def text(self, done: int, total: int, now: float) -> str:
+        if self._first is None:
+            self._first = (now, done)
+        start, first = self._first
+        elapsed = now - start
+        rate = (done - first) / elapsed if elapsed > 0 else 0.0
         eta = f"{(total - done) / rate:5.0f} s" if rate > 0 else "    ? s"
         frac = done / total if total else 1.0
-        bar = "#" * round(frac * 24) + "-" * (24 - round(frac * 24))
-        self._stream.write(
-            f"\r{self._label} [{bar}] {done}/{total} runs  {rate:7.1f} runs/s  ETA {eta}"
+        return (
+            f"{self._label} [{self.bar(frac)}] {done}/{total} runs  {rate:7.1f} runs/s  ETA {eta}"
         )
-        self._stream.flush()
-        self._drawn = True
-
-    def close(self) -> None:
-        if self._enabled and self._drawn:
-            self._stream.write("\n")
-            self._stream.flush()
-            self._drawn = False
 
 
 def _cmd(args: argparse.Namespace) -> int:
