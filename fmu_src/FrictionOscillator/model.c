@@ -149,7 +149,6 @@ static int check_parameters(const Model *m, const char *fn, FmuEnv *env);
 static int check_parameter_values(const Model *m, const char *fn, FmuEnv *env);
 static int check_derived(const Model *m, const char *fn, FmuEnv *env);
 static const char *output_overflow(const Model *m);
-static double energy_at(const SsParams *p, double x, double v);
 static void initial_state(Model *m, double t0, FmuEnv *env);
 static void start_segment(Model *m, double t, double x, double v, FmuEnv *env);
 
@@ -202,8 +201,8 @@ int model_get_real(const Model *m, unsigned vr, double *value, const char *fn, F
         break;
     }
     case VR_ENERGY:
-        *value = m->initialized ? energy_at(&m->par, m->ss.x, m->ss.v)
-                                : energy_at(&m->par, m->x_start, m->v_start);
+        *value = m->initialized ? ss_energy(&m->par, m->ss.x, m->ss.v)
+                                : ss_energy(&m->par, m->x_start, m->v_start);
         break;
     default: {
         const double *store = real_load(m, vr);
@@ -446,13 +445,6 @@ static int check_derived(const Model *m, const char *fn, FmuEnv *env)
     return FMU_OK;
 }
 
-/* The energy output 0.5*m*v^2 + 0.5*k*(x - x0)^2 + D*|x - x0| at (x, v). */
-static double energy_at(const SsParams *p, double x, double v)
-{
-    const double d = x - p->x0;
-    return 0.5 * p->m * v * v + 0.5 * p->k * d * d + p->D * fabs(d);
-}
-
 /*
  * A real output that is not finite (NULL: all are), in the order x, v, friction, energy: no output
  * leaves a step or initialization non-finite with fmiXOK. Each is tested as model_get_real
@@ -468,7 +460,7 @@ static const char *output_overflow(const Model *m)
         return "the velocity v is not finite";
     if (m->ss.mode == SS_MODE_STUCK && !isfinite(ss_friction(&m->ss, &m->par)))
         return "the friction output overflows";
-    if (!isfinite(energy_at(&m->par, m->ss.x, m->ss.v)))
+    if (!isfinite(ss_energy(&m->par, m->ss.x, m->ss.v)))
         return "the energy output overflows";
     return NULL;
 }
@@ -668,6 +660,29 @@ static void step_undo(Model *m, const StepUndo *u)
     m->solver_evaluations = u->solver_evaluations;
 }
 
+int model_quiet_step(Model *m, double t, double h)
+{
+    const double tend = t + h;
+    if (m->impulse_seq != m->last_seq || m->inputs_dirty)
+        return 0; /* an impulse to deliver, or inputs to take in */
+    if (m->ss.mode == SS_MODE_STUCK) {
+        /* a stuck mass under a constant force: the step moves the time only (the solver's
+         * breakaway check); its outputs are unchanged (each finite: every state is, see
+         * model_check_state) */
+        if (!ss_hold_if_stuck(&m->ss, &m->par, t, tend))
+            return 0;
+        m->solver_evaluations = 0;
+    } else {
+        /* a slip on without events, x, v and the energy finite (the outputs of a slipping mass
+         * but -alpha*mode, see output_overflow), else model_do_step's error */
+        if (!ss_quiet_slip(&m->ss, &m->par, t, tend))
+            return 0;
+        m->solver_evaluations = 1; /* the one evaluation ss_advance counts for it */
+    }
+    m->u_der_fresh = m->w_der_fresh = 0;
+    return 1;
+}
+
 int model_do_step(Model *m, double t, double h, FmuEventHook hook, void *ctx, double *t_end,
                   const char *fn, FmuEnv *env)
 {
@@ -679,17 +694,6 @@ int model_do_step(Model *m, double t, double h, FmuEventHook hook, void *ctx, do
     SsEventSink sink;
     SsDiagnostics diag;
     const char *why;
-    if (!deliver && !m->inputs_dirty && m->ss.mode == SS_MODE_STUCK &&
-        ss_hold_if_stuck(&m->ss, &m->par, t, tend)) {
-        /* a stuck mass under a constant force, nothing new at t: the step moved the time only
-         * (the solver's breakaway check), so it could not fail and changed no output (each
-         * finite: every state is, see model_check_state) */
-        m->u_der_fresh = m->w_der_fresh = 0;
-        m->solver_evaluations = 0;
-        if (t_end != NULL)
-            *t_end = tend;
-        return FMU_OK;
-    }
     /* inputs unchanged since the last step were finite then (model_check_state holds a set FMU
      * state to that too) */
     if (m->inputs_dirty && (!isfinite(m->in.u.value) || !isfinite(m->in.u.der))) {
@@ -745,7 +749,7 @@ int model_do_step(Model *m, double t, double h, FmuEventHook hook, void *ctx, do
     /* a slipping mass's outputs are x, v, -alpha*mode and the energy: finite with x, v and the
      * energy (output_overflow, inline); a stuck one's friction is output_overflow's to test */
     why = (m->ss.mode != SS_MODE_STUCK && isfinite(m->ss.x) && isfinite(m->ss.v) &&
-           isfinite(energy_at(&m->par, m->ss.x, m->ss.v)))
+           isfinite(ss_energy(&m->par, m->ss.x, m->ss.v)))
               ? NULL
               : output_overflow(m);
     if (why != NULL) {

@@ -434,7 +434,7 @@ static void seg_basis(const Seg *s, double tau, int want_q3, double *p2, double 
         double E1;
         seg_basis_closed(s, tau, &E1, p2, e2);
         *q2 = -E1 / s->wn2;
-        *q3 = (tau - *p2 - 2.0 * s->gam * *q2) / s->wn2;
+        *q3 = want_q3 ? (tau - *p2 - 2.0 * s->gam * *q2) / s->wn2 : 0.0;
     }
 }
 
@@ -461,15 +461,20 @@ static void seg_eval(const Seg *s, double tau, double *dx, double *v)
     double p2, e2, q2, q3;
     double ddx, vv;
     const double a0 = s->F0 / s->m, a1 = s->f1 / s->m;
+    int want_q3 = a1 != 0.0;
     /* without a ramp (a1 = 0) the term a1*q3 is a zero, which changes a non-zero sum in no bit:
-     * q3 is needed for a zero sum only (its sign) */
-    seg_basis(s, tau, a1 != 0.0, &p2, &e2, &q2, &q3);
-    ddx = a0 * q2 + s->vs * p2;
-    if (a1 != 0.0) {
-        ddx += a1 * q3;
-    } else if (ddx == 0.0) {
-        seg_basis(s, tau, 1, &p2, &e2, &q2, &q3);
-        ddx += a1 * q3;
+     * q3 is needed for a zero sum only (its sign), and then the basis is taken again with it (the
+     * same p2, e2, q2). One call site: the compiler can inline seg_basis here. */
+    for (;;) {
+        seg_basis(s, tau, want_q3, &p2, &e2, &q2, &q3);
+        ddx = a0 * q2 + s->vs * p2;
+        if (want_q3) {
+            ddx += a1 * q3;
+            break;
+        }
+        if (ddx != 0.0)
+            break;
+        want_q3 = 1;
     }
     vv = s->vs + (a0 * p2 + s->vs * e2 + a1 * q2);
     if (s->A != 0.0) {
@@ -543,6 +548,27 @@ static int out_of_budget(Search *q, const Seg *s, double t)
     return 1;
 }
 
+/*
+ * Can the stop's event function g = mode*v have a minimum above 0 within a sub-interval of the
+ * search? Not for an undamped segment without sinusoid or ramp: v is a sinusoid about 0 there
+ * (or, k = 0, a straight line), so g has its minima at g < 0 only, and a sub-interval (< 0.5/rate,
+ * under a half period) with g > 0 at its end holds none of them. Then the interior-minimum test,
+ * the only reader of g's derivative, is void (find_event, slip_end).
+ */
+static int stop_has_minima(const Seg *s) { return !(s->b == 0.0 && s->A == 0.0 && s->f1 == 0.0); }
+
+/* The stop's event function g = mode*v of a slipping segment at tau, its derivative mode*a (0
+ * where nothing reads it: !stop_has_minima), and the motion there (x - x_seg, v). */
+static void stop_eval(const Seg *s, double tau, double *g, double *dg, double *dx, double *v)
+{
+    const double sd = (double)s->mode;
+    seg_eval(s, tau, dx, v);
+    *g = sd * *v;
+    *dg = stop_has_minima(s)
+              ? sd * ((seg_rhs(s, tau) - s->b * *v - s->k * (s->xs + *dx)) / s->m)
+              : 0.0;
+}
+
 static void event_eval_xv(const Seg *s, Search *q, int kind, double t, double *g, double *dg,
                           double *dx_out, double *v_out)
 {
@@ -560,17 +586,14 @@ static void event_eval_xv(const Seg *s, Search *q, int kind, double t, double *g
         *dg = -sgn(F) * dF;
         *dx_out = 0.0;
         *v_out = 0.0;
+    } else if (kind == EV_STOP) {
+        stop_eval(s, tau, g, dg, dx_out, v_out);
     } else {
-        double dx, v, sd = (double)s->mode;
+        double dx, v;
         seg_eval(s, tau, &dx, &v);
         *dx_out = dx;
         *v_out = v;
-        if (kind == EV_STOP) {
-            double x = s->xs + dx;
-            double a = (seg_rhs(s, tau) - s->b * v - s->k * x) / s->m;
-            *g = sd * v;
-            *dg = sd * a;
-        } else {
+        {
             double sg = (double)s->sigma;
             *g = sg * ((s->xs - s->x0) + dx);
             *dg = sg * v;
@@ -682,12 +705,10 @@ static int find_event(const Seg *s, Search *q, int kind, double ta, double tend,
             tend = t_period;
     }
     /* the event function at ta: from the cache, else evaluated when the interior-minimum test
-     * first needs its derivative (dgb > 0). That test is void for the stop of an undamped
-     * segment without sinusoid or ramp: v is a sinusoid about 0 there (or, k = 0, a straight
-     * line), so g = mode*v has its minima at g < 0 only, and a sub-interval (< 0.5/rate, under a
-     * half period) with g > 0 at its end holds none of them (the test would find g > 0 there) */
+     * first needs its derivative (dgb > 0). That test is void for a stop without minima above 0
+     * (stop_has_minima) */
     have_a = cache != NULL && cache->valid && cache->t == ta;
-    no_min = kind == EV_STOP && s->b == 0.0 && s->A == 0.0 && s->f1 == 0.0;
+    no_min = kind == EV_STOP && !stop_has_minima(s);
     if (have_a) {
         ga = cache->g;
         dga = from_rest_slope(s, q, kind, ta, cache->dg);
@@ -1046,30 +1067,75 @@ static void ss_hold(SsState *st, double t, double tend)
     st->time = tend;
 }
 
-/*
- * A slipping step without x0 crossings (sigma = 0) over one sub-interval of the event search:
- * find_event's course when it finds no stop, in one evaluation of the segment at tend and without
- * the search's loop. Returns 1 with the state at tend when it holds (no stop at tend, and the
- * interior-minimum test void or negative on values at hand), else 0 with nothing changed but
- * the evaluation count (the search then runs as ever).
- */
-static int slip_to_end(SsState *st, const Seg *s, Search *q, double ta, double tend)
+/* Does the step (ta, tend] fit in one sub-interval of the event search (find_event's first)? */
+static int slip_fits(const Seg *s, double ta, double tend)
 {
     const double dtmax = (s->rate > 0.0) ? 0.5 / s->rate : HUGE_VAL;
-    SsEventCache *c = &st->ev;
+    return !(tend - ta > dtmax) && tend > ta;
+}
+
+/*
+ * The end of a slipping step without x0 crossings (sigma = 0) over one sub-interval (slip_fits):
+ * find_event's course when it finds no stop, from one evaluation of the segment at tend. Returns 1
+ * with the event cache at tend in *end when it holds (no stop at tend, and the interior-minimum
+ * test void or negative on values at hand: those at ta from the event cache c), else 0.
+ */
+static int slip_end(const Seg *s, const SsEventCache *c, double ta, double tend, SsEventCache *end)
+{
     double g, dg, dx, v;
-    if (tend - ta > dtmax || !(tend > ta) || out_of_budget(q, s, ta))
-        return 0;
-    event_eval_xv(s, q, EV_STOP, tend, &g, &dg, &dx, &v);
+    stop_eval(s, tend - s->t0, &g, &dg, &dx, &v);
     if (is_hit(EV_STOP, g))
         return 0;
-    if (dg > 0.0 && !(s->b == 0.0 && s->A == 0.0 && s->f1 == 0.0) /* (find_event's no_min) */ &&
+    if (dg > 0.0 && stop_has_minima(s) &&
         !(c->valid && c->t == ta && !(c->dg < 0.0)))
         return 0;
-    cache_store(c, tend, g, dg, dx, v);
-    st->x = st->x_seg + dx;
-    st->v = v;
-    st->time = tend;
+    cache_store(end, tend, g, dg, dx, v);
+    return 1;
+}
+
+/* The state at the end of slip_end's step: its event cache, x, v and time. */
+static void slip_commit(SsState *st, const SsEventCache *end)
+{
+    st->ev = *end;
+    st->x = st->x_seg + end->dx;
+    st->v = end->v;
+    st->time = end->t;
+}
+
+double ss_energy(const SsParams *p, double x, double v)
+{
+    const double d = x - p->x0;
+    return 0.5 * p->m * v * v + 0.5 * p->k * d * d + p->D * fabs(d);
+}
+
+int ss_quiet_slip(SsState *st, const SsParams *p, double t, double tend)
+{
+    SsEventCache end;
+    double x;
+    if ((st->mode != SS_MODE_LEFT && st->mode != SS_MODE_RIGHT) || st->tail || st->sigma != 0 ||
+        st->seg_valid != 1 || !slip_fits(&st->seg, t, tend) ||
+        !slip_end(&st->seg, &st->ev, t, tend, &end))
+        return 0;
+    /* a finite energy has a finite x and v (m > 0, k >= 0: an infinite or NaN v or x - x0 makes
+     * a term infinite or 0*inf = NaN) */
+    x = st->x_seg + end.dx;
+    if (!isfinite(ss_energy(p, x, end.v)))
+        return 0;
+    slip_commit(st, &end);
+    return 1;
+}
+
+/* slip_end within ss_advance's search (its evaluation counted): 1 with the state at tend, else 0
+ * with nothing changed but the evaluation count (the search then runs as ever). */
+static int slip_to_end(SsState *st, const Seg *s, Search *q, double ta, double tend)
+{
+    SsEventCache end;
+    if (!slip_fits(s, ta, tend) || out_of_budget(q, s, ta))
+        return 0;
+    q->evaluations++;
+    if (!slip_end(s, &st->ev, ta, tend, &end))
+        return 0;
+    slip_commit(st, &end);
     return 1;
 }
 

@@ -55,7 +55,7 @@ typedef struct {
     int valid;
     double t;  /**< time of the cached values (s) */
     double g;  /**< event function */
-    double dg; /**< its time derivative */
+    double dg; /**< its time derivative (0 where nothing reads it: see stop_has_minima) */
     double dx; /**< x(t) - x_seg (m), slipping segments only */
     double v;  /**< v(t) (m/s), slipping segments only */
 } SsEventCache;
@@ -223,6 +223,19 @@ int ss_advance(SsState *s, const SsParams *p, const SsInputs *in, double tend,
  * x = x_seg, v = 0), at the cost of this check.
  */
 int ss_stuck_for_good(const SsState *s, const SsParams *p);
+
+/**
+ * A slipping step from t (the state's time, up to the communication point's rounding) to tend in
+ * which nothing happens: the mass slips on (no x0 crossing, no Zeno tail), the step fits in one
+ * sub-interval of the event search, the search would find no stop in it, and x, v and the energy
+ * (ss_energy) at tend are finite. Then it takes the step as ss_advance would (the same doubles, in
+ * one evaluation of the segment, as ss_advance counts it) and returns 1; else 0 and st is
+ * unchanged (ss_advance must take the step). Needs the segment cache (seg_valid = 1).
+ */
+int ss_quiet_slip(SsState *st, const SsParams *p, double t, double tend);
+
+/** The mechanical energy 0.5*m*v^2 + 0.5*k*(x - x0)^2 + D*|x - x0| at (x, v) (J). */
+double ss_energy(const SsParams *p, double x, double v);
 
 /**
  * If ss_stuck_for_good holds (then 1): ss_advance from t to tend > t without the event loop, the

@@ -431,6 +431,15 @@ int model_update_discrete_states(Model *m, const char *fn, FmuEnv *env)
     return FMU_OK;
 }
 
+int model_quiet_step(Model *m, double t, double h)
+{
+    /* every step takes the sample at t (and checks h against the core's clock): model_do_step */
+    (void)m;
+    (void)t;
+    (void)h;
+    return 0;
+}
+
 int model_do_step(Model *m, double t, double h, FmuEventHook hook, void *ctx, double *t_end,
                   const char *fn, FmuEnv *env)
 {

@@ -84,6 +84,16 @@ int fmu_bad_state(FmuEnv *env, const char *fn, unsigned allowed);
 /** 1 (after logging "fn: argument arg is NULL") if n > 0 and p is NULL, else 0. */
 int fmu_null_arg(FmuEnv *env, const char *fn, const char *arg, const void *p, size_t n);
 
+/** A function kept out of line (its caller's fast path then sets up no frame for it); nothing
+ *  where the compiler has no such attribute. */
+#if defined(_MSC_VER)
+#define FMU_NOINLINE __declspec(noinline)
+#elif defined(__GNUC__)
+#define FMU_NOINLINE __attribute__((noinline))
+#else
+#define FMU_NOINLINE
+#endif
+
 /** fmu_null_arg with its test inline (evaluates p and n twice). */
 #define FMU_NULL_ARG(env, fn, arg, p, n) \
     ((n) > 0 && (p) == NULL && fmu_null_arg((env), (fn), (arg), (p), (n)))

@@ -101,6 +101,15 @@ int model_initialize(Model *m, double t0, const char *fn, FmuEnv *env);
 typedef int (*FmuEventHook)(void *ctx, double t_event);
 
 /**
+ * A step from communication point t by h > 0 in which nothing can happen: no event, no error, no
+ * log line, nothing to undo. Taken (returns 1: the model at t + h, exactly as model_do_step
+ * would leave it) or declined (returns 0: nothing changed; model_do_step takes the step). The
+ * glue tries it first, after the same checks as for model_do_step, so that an event-free step
+ * costs no more than its arithmetic (FMI 3.0: no copy of the model for an early return).
+ */
+int model_quiet_step(Model *m, double t, double h);
+
+/**
  * Advance from communication point t by h > 0. The glue has checked that t equals the model time
  * up to rounding; the model continues from t exactly (so t = n*h does not drift). hook (may be
  * NULL: never stop, as FMI 2.0) is called with ctx at each event inside the step; *t_end (may be

@@ -497,7 +497,8 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
     if (FMU_CHECK_STEP(&inst->env, "fmi2DoStep", currentCommunicationPoint,
                        communicationStepSize) != FMU_OK)
         return fmi2Error;
-    if (model_do_step(&inst->env.model, currentCommunicationPoint, communicationStepSize, NULL,
+    if (!model_quiet_step(&inst->env.model, currentCommunicationPoint, communicationStepSize) &&
+        model_do_step(&inst->env.model, currentCommunicationPoint, communicationStepSize, NULL,
                       NULL, NULL, "fmi2DoStep", &inst->env) != FMU_OK)
         return fmi2Error; /* state unchanged; the instance stays usable */
     return fmi2OK;

@@ -1062,6 +1062,27 @@ static int step_loop(Instance *inst, double t, double t_full, double *reached, i
     }
 }
 
+/*
+ * fmi3DoStep's step that may meet events: step_loop, with the model kept for an early return
+ * requested later than an event. The loop goes on past an event only for such a request (through
+ * the callback, with early return allowed): only then can a later model_do_step fail after an
+ * earlier one succeeded, so only then is the model kept (model_do_step undoes itself). Out of
+ * line, so that fmi3DoStep's quiet steps do not set up the copy's stack frame.
+ */
+static FMU_NOINLINE int step_events(Instance *inst, double t, double t_full, double *reached,
+                                    int *at_event)
+{
+    if (inst->early_return_allowed && inst->intermediate_update != NULL) {
+        const Model backup = inst->env.model;
+        if (step_loop(inst, t, t_full, reached, at_event) != FMU_OK) {
+            inst->env.model = backup; /* state unchanged; the instance stays usable */
+            return FMU_ERROR;
+        }
+        return FMU_OK;
+    }
+    return step_loop(inst, t, t_full, reached, at_event);
+}
+
 fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoint,
                       fmi3Float64 communicationStepSize,
                       fmi3Boolean noSetFMUStatePriorToCurrentPoint,
@@ -1085,16 +1106,12 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     if (FMU_CHECK_STEP(env, "fmi3DoStep", currentCommunicationPoint, communicationStepSize) !=
         FMU_OK)
         return fmi3Error;
-    /* the loop goes on past an event only for an early return requested later than it (through
-     * the callback, with early return allowed): only then can a later model_do_step fail after
-     * an earlier one succeeded, so only then is the model kept (model_do_step undoes itself) */
-    if (inst->early_return_allowed && inst->intermediate_update != NULL) {
-        const Model backup = env->model;
-        if (step_loop(inst, currentCommunicationPoint, t_full, &reached, &at_event) != FMU_OK) {
-            env->model = backup; /* state unchanged; the instance stays usable */
-            return fmi3Error;
-        }
-    } else if (step_loop(inst, currentCommunicationPoint, t_full, &reached, &at_event) != FMU_OK)
+    /* a step without events needs neither the loop nor a copy of the model */
+    if (model_quiet_step(&env->model, currentCommunicationPoint, communicationStepSize)) {
+        reached = t_full;
+        at_event = 0;
+    } else if (step_events(inst, currentCommunicationPoint, t_full, &reached, &at_event) !=
+               FMU_OK)
         return fmi3Error;
     /* reached: the model time (model_do_step's *t_end) */
     *earlyReturn = (reached < t_full) ? fmi3True : fmi3False;
