@@ -86,10 +86,10 @@ int fmu_null_arg(FmuEnv *env, const char *fn, const char *arg, const void *p, si
 
 /** A function kept out of line (its caller's fast path then sets up no frame for it); nothing
  *  where the compiler has no such attribute. */
-#if defined(_MSC_VER)
-#define FMU_NOINLINE __declspec(noinline)
-#elif defined(__GNUC__)
+#if defined(__GNUC__)
 #define FMU_NOINLINE __attribute__((noinline))
+#elif defined(_MSC_VER)
+#define FMU_NOINLINE __declspec(noinline)
 #else
 #define FMU_NOINLINE
 #endif
