@@ -589,15 +589,13 @@ static void event_eval_xv(const Seg *s, Search *q, int kind, double t, double *g
     } else if (kind == EV_STOP) {
         stop_eval(s, tau, g, dg, dx_out, v_out);
     } else {
+        const double sg = (double)s->sigma;
         double dx, v;
         seg_eval(s, tau, &dx, &v);
         *dx_out = dx;
         *v_out = v;
-        {
-            double sg = (double)s->sigma;
-            *g = sg * ((s->xs - s->x0) + dx);
-            *dg = sg * v;
-        }
+        *g = sg * ((s->xs - s->x0) + dx);
+        *dg = sg * v;
     }
 }
 
