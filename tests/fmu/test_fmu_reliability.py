@@ -147,6 +147,11 @@ def test_energy_overflow_in_a_step_is_an_error(make_plant, budget, fmi_name) -> 
     assert plant.outputs().x == pytest.approx(1e6, rel=1e-12)
     assert plant.outputs().v == pytest.approx(2e3, rel=1e-12)
     assert plant.outputs().energy == pytest.approx(2e306, rel=1e-12)
+    # the same overflow on a step without new inputs or impulse, the glue's quiet step (a slip
+    # without events): declined there, refused by the full step, state unchanged
+    why = step_bounded(plant, 1e10, budget)
+    assert why == f"{fmi_name('fmi2DoStep')}: the energy output overflows at t=10000001000", why
+    assert plant.outputs().x == pytest.approx(1e6, rel=1e-12) and plant.time == 1e3
 
 
 def test_spring_rate_underflowing_to_zero(make_plant, budget) -> None:
