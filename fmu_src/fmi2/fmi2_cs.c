@@ -168,8 +168,10 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     }
     inst = functions->allocateMemory ? (Instance *)functions->allocateMemory(1, sizeof *inst)
                                      : (Instance *)calloc(1, sizeof *inst);
-    if (inst == NULL)
+    if (inst == NULL) {
+        early_error(functions, instanceName, "fmi2Instantiate: out of memory (the instance)");
         return NULL;
+    }
     /* errors are reported whatever loggingOn (FMI 2.0: logger "should" only be called for
      * enabled categories); fmi2SetDebugLogging may switch them off */
     fmu_env_init(&inst->env, instanceName, loggingOn != fmi2False, 1, emit);

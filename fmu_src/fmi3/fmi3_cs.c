@@ -198,7 +198,6 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
     Instance *inst;
     (void)resourcePath;
     (void)visible;
-    (void)requiredIntermediateVariables;
     if (instanceName == NULL || instanceName[0] == '\0') {
         early_error(logMessage, instanceEnvironment, loggingOn,
                     "fmi3InstantiateCoSimulation: missing instance name");
@@ -234,8 +233,11 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
         }
     }
     inst = (Instance *)calloc(1, sizeof *inst);
-    if (inst == NULL)
+    if (inst == NULL) {
+        early_error(logMessage, instanceEnvironment, loggingOn,
+                    "fmi3InstantiateCoSimulation: out of memory (the instance)");
         return NULL;
+    }
     /* FMI 3.0: loggingOn = false allows no logMessage call, errors included */
     fmu_env_init(&inst->env, instanceName, loggingOn, 0, emit);
     inst->env.alloc = mem_alloc;
@@ -254,6 +256,10 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
                                                       sizeof requiredIntermediateVariables[0]);
         if (inst->required == NULL) {
             free(inst);
+            early_error(logMessage, instanceEnvironment, loggingOn,
+                        "fmi3InstantiateCoSimulation: out of memory (%lu "
+                        "requiredIntermediateVariables)",
+                        (unsigned long)nRequiredIntermediateVariables);
             return NULL;
         }
         memcpy(inst->required, requiredIntermediateVariables,

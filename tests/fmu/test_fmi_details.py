@@ -345,6 +345,17 @@ def test_fmi2_errors_are_logged_without_logging_on_as_described(unzipped) -> Non
     fmu.freeInstance()
 
 
+def test_fmi2_instantiate_says_when_the_importers_memory_runs_out(unzipped) -> None:
+    # the importer's allocateMemory answers NULL: fmi2Instantiate returns NULL and says why
+    log = Log()
+    cb = _callbacks2(log)
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(lambda n, size: None)
+    fmu = _slave(unzipped, 2)
+    with pytest.raises(Exception, match="[Ff]ailed to instantiate"):
+        fmu.instantiate(callbacks=cb)
+    assert log.errors() == ["fmi2Instantiate: out of memory (the instance)"], log.lines
+
+
 # ---------------------------------------------------------------------------------------------
 # A second FreeInstance on one instance
 
