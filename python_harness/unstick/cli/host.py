@@ -132,7 +132,10 @@ def _exit_now() -> None:
 
 def console_main() -> int:
     """The ``unstick`` console script: :func:`main`, with SIGTERM answered until the process
-    has exited, not only while the command runs (``unstick: terminated``, 143)."""
+    has exited, not only while the command runs (``unstick: terminated``, 143). It owns the
+    process: its last exit handler ends the interpreter with the command's status, whatever the
+    caller does afterwards. To run a command inside a program of your own, call
+    :func:`main` (it returns the status and leaves the process alone)."""
     signal.signal(signal.SIGTERM, _terminated_at_exit)
     atexit.register(_exit_now)  # registered before the command's own handlers: runs last
     status = EXIT_INTERNAL_ERROR
