@@ -10,7 +10,9 @@ Inside a function only the heavy third-party modules that the document names may
 three registries (python-can style tables of modules loaded by name: the API names of
 ``unstick``, the transports of ``unstick.backends`` and the subcommands of
 ``unstick.cli.parser``), whose string entries are read as imports too. Every module imports
-alone in a fresh interpreter and loads none of the heavy third-party modules there.
+alone in a fresh interpreter and loads none of the heavy third-party modules there. The
+module table's job descriptions name only what their modules hold (each backticked Python
+name occurs in the module's source).
 """
 
 from __future__ import annotations
@@ -405,6 +407,33 @@ def test_the_module_table_is_the_list_of_source_files() -> None:
     assert sorted(set(documented) - files) == [], "documented modules that do not exist"
     assert sorted(files - set(documented)) == [], "modules docs/architecture.md leaves out"
     assert all(job for job in documented.values())
+
+
+#: A backticked Python name in a job description, optionally called: ``accepts(impulse, ...)``.
+_IDENT = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)(\(.*\))?")
+
+
+def stale_names(table: dict[str, str], root: Path = SRC) -> list[str]:
+    """Backticked Python names of the module table's job descriptions that their module's
+    source (a package's: all its files) does not contain as a word."""
+    stale = []
+    for rel, job in table.items():
+        path = root / rel
+        files = sorted(path.parent.glob("*.py")) if path.name == "__init__.py" else [path]
+        text = "".join(f.read_text(encoding="utf-8") for f in files)
+        for cell_name in _names(job):
+            match = _IDENT.fullmatch(cell_name)
+            if match and not re.search(rf"\b{re.escape(match.group(1))}\b", text):
+                stale.append(f"{rel}: `{cell_name}`")
+    return stale
+
+
+def test_the_module_table_names_what_its_modules_hold() -> None:
+    assert stale_names(module_table()) == [], "names docs/architecture.md gives that are gone"
+    # the check sees a name that is not there
+    assert stale_names({"actuator.py": "`accepts(impulse)` and `no_such_function`"}) == [
+        "actuator.py: `no_such_function`"
+    ]
 
 
 def test_every_import_points_down_the_layer_table() -> None:
