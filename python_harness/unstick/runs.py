@@ -163,7 +163,10 @@ def run_to_files(names: Sequence[str], how: FileRuns) -> list[RunResult]:
             )
             for sc in scenarios
         ]
-        stage.check([p.name for sc in scenarios for p in _files(sc.name, how, transport)])
+        stage.check(
+            [summary_path(how.out).name]
+            + [p.name for sc in scenarios for p in _files(sc.name, how, transport)]
+        )
         for session in sessions:
             sc = session.scenario
             envelope = new_envelope(sc) if how.plot else None
@@ -185,9 +188,10 @@ def run_to_files(names: Sequence[str], how: FileRuns) -> list[RunResult]:
 
 
 def _files(name: str, how: FileRuns, transport: Transport) -> list[Path]:
-    """The files a run of scenario ``name`` leaves in ``how.out``."""
+    """The files of its own a run of scenario ``name`` leaves in ``how.out`` (besides the
+    command's one ``summary.json``)."""
     out = how.out
-    files = [rows_path(out, name, how.fmt), summary_path(out)]
+    files = [rows_path(out, name, how.fmt)]
     if how.plot:
         files.append(png_path(out, name))
     if transport.uses_can:

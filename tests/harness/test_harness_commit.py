@@ -227,3 +227,12 @@ def test_a_scenario_named_twice_is_refused_before_any_file(tmp_path: Path) -> No
     with pytest.raises(UserError, match="'paper-spring' named twice"):
         run_to_files(["paper-spring", "paper-spring"], how)
     assert listing(out) == []
+
+
+def test_staging_refuses_two_files_of_one_name_before_any_file(tmp_path: Path) -> None:
+    """The guarantee behind the scenario check above, for every command that stages files."""
+    out = tmp_path / "out"
+    taken_twice = "two files of this command would take this name"
+    with pytest.raises(UnstickError, match=taken_twice), Staging(out) as stage:
+        stage.check(["a.csv", "summary.json", "a.csv"])
+    assert listing(out) == []

@@ -66,9 +66,15 @@ class Staging:
             return Path(path)
 
     def check(self, names: list[str]) -> None:
-        """Before any work: each final name must be free for a file (not a directory)."""
+        """Before any work: each final name must be free for a file (not a directory) and
+        taken by one file of the command only (a second writer would replace the first's
+        file in the staging directory, in silence)."""
+        seen: set[str] = set()
         for name in names:
             target = self.out / name
+            if name in seen:
+                raise OutputError(target, "two files of this command would take this name")
+            seen.add(name)
             if target.is_dir() and not target.is_symlink():
                 raise OutputError(target, "a directory of that name is in the way")
 
