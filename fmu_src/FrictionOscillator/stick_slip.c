@@ -689,7 +689,7 @@ static int find_event(const Seg *s, Search *q, int kind, double ta, double tend,
                       SsEventCache *cache)
 {
     double ga, dga, dtmax, dx = 0.0, v = 0.0;
-    int have_a, no_min;
+    int have_a, no_min, sampled = 0;
     if (kind == EV_BREAK && s->A == 0.0 && s->f1 == 0.0)
         return 0; /* constant force: a stuck mass stays stuck */
     if (kind == EV_BREAK && !breakaway_possible(s, ta, tend))
@@ -736,6 +736,7 @@ static int find_event(const Seg *s, Search *q, int kind, double ta, double tend,
             dga = from_rest_slope(s, q, kind, ta, dga);
         }
         have_a = 1; /* from here on: the values at the end of the sub-interval before */
+        sampled = 1;
         if (!no_min && dga < 0.0 && dgb > 0.0) {
             double tm = bisect_min(s, q, kind, ta, tb), gm, dgm;
             event_eval(s, q, kind, tm, &gm, &dgm);
@@ -748,8 +749,13 @@ static int find_event(const Seg *s, Search *q, int kind, double ta, double tend,
         ga = gb;
         dga = dgb;
     }
-    if (!have_a) /* no sub-interval (ta = tend): the cache holds the values at ta */
+    if (!sampled) {
+        /* no sub-interval (ta = tend: a step shorter than half an ulp of t): the cache keeps
+         * the values at ta, or gets them (not the start values of dx and v) */
+        if (have_a)
+            return 0;
         event_eval_xv(s, q, kind, ta, &ga, &dga, &dx, &v);
+    }
     if (cache != NULL)
         cache_store(cache, ta, ga, dga, dx, v);
     return 0;

@@ -235,3 +235,20 @@ def test_every_step_bounded_and_finite(fmu_file, budget, case) -> None:
                 plant.apply_impulse(impulse)
             why = step_bounded(plant, h, budget)
             event("step ok" if why is None else "step refused: " + why.split(" (")[0][:40])
+
+
+def test_a_step_shorter_than_the_time_resolution_changes_no_output(make_plant, budget) -> None:
+    # the paper slide x = 1 + 1.5 cos t from x_start = 2.5; at t = 1 a doStep of h = 1e-300, which
+    # leaves t + h == t in double: x and v stay those of t = 1 (they were the segment's origin,
+    # x = 2.5 and v = 0, before: the event search re-stored its cache without dx and v)
+    plant = make_plant(x_start=2.5)
+    assert step_bounded(plant, 1.0, budget) is None
+    x1, v1 = plant.outputs().x, plant.outputs().v
+    assert x1 == pytest.approx(1.0 + 1.5 * math.cos(1.0), rel=1e-15, abs=0)
+    assert v1 == pytest.approx(-1.5 * math.sin(1.0), rel=1e-15, abs=0)
+    assert 1.0 + 1e-300 == 1.0
+    for _ in range(3):  # again and again: the cache at t stays as it is
+        assert step_bounded(plant, 1e-300, budget) is None
+        assert (plant.outputs().x, plant.outputs().v) == (x1, v1)
+    assert step_bounded(plant, 0.5, budget) is None
+    assert plant.outputs().x == pytest.approx(1.0 + 1.5 * math.cos(1.5), rel=1e-15, abs=0)
