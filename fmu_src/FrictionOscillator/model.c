@@ -514,6 +514,8 @@ int model_check_state(const Model *m, FmuPhase phase, const char *fn, FmuEnv *en
             why = "a Zeno tail that contradicts the state saved with it";
         else if (!is_flag(m->ss.seg_valid) || !ss_cache_consistent(&m->ss, &m->par))
             why = "a segment cache that contradicts the state saved with it";
+        else if (!ss_event_cache_consistent(&m->ss, &m->par))
+            why = "an event cache that contradicts the state saved with it";
         else /* after the cache check: a stuck mass's friction is computed from the cache */
             why = output_overflow(m); /* as initialization and every step that moves end */
     }

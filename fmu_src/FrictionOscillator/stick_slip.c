@@ -569,6 +569,42 @@ static void stop_eval(const Seg *s, double tau, double *g, double *dg, double *d
               : 0.0;
 }
 
+/* The breakaway's event function g = threshold - |F| of a stuck segment at tau, and its
+ * derivative. */
+static void break_eval(const Seg *s, double tau, double *g, double *dg)
+{
+    double F, dF;
+    seg_stuck_force(s, tau, &F, &dF);
+    *g = s->thr - fabs(F);
+    *dg = -sgn(F) * dF;
+}
+
+static int same_double(double a, double b) { return memcmp(&a, &b, sizeof a) == 0; }
+
+int ss_event_cache_consistent(const SsState *st, const SsParams *p)
+{
+    const SsEventCache *c = &st->ev;
+    Seg local;
+    const Seg *s = &st->seg;
+    double g, dg, dx = 0.0, v = 0.0;
+    if (!c->valid)
+        return 1;
+    if (st->tail || st->mode < SS_MODE_LEFT || st->mode > SS_MODE_RIGHT || !isfinite(c->t))
+        return 0; /* a Zeno tail starts a segment (set_origin), which clears the cache */
+    if (st->seg_valid != 1) {
+        memset(&local, 0, sizeof local);
+        seg_build(st, p, &local);
+        s = &local;
+    }
+    /* the kind of search that stores it: the breakaway's of a stuck mass, else the stop's */
+    if (st->mode == SS_MODE_STUCK)
+        break_eval(s, c->t - s->t0, &g, &dg);
+    else
+        stop_eval(s, c->t - s->t0, &g, &dg, &dx, &v);
+    return same_double(g, c->g) && same_double(dg, c->dg) && same_double(dx, c->dx) &&
+           same_double(v, c->v);
+}
+
 static void event_eval_xv(const Seg *s, Search *q, int kind, double t, double *g, double *dg,
                           double *dx_out, double *v_out)
 {
@@ -580,10 +616,7 @@ static void event_eval_xv(const Seg *s, Search *q, int kind, double t, double *g
     }
     q->evaluations++;
     if (kind == EV_BREAK) {
-        double F, dF;
-        seg_stuck_force(s, tau, &F, &dF);
-        *g = s->thr - fabs(F);
-        *dg = -sgn(F) * dF;
+        break_eval(s, tau, g, dg);
         *dx_out = 0.0;
         *v_out = 0.0;
     } else if (kind == EV_STOP) {

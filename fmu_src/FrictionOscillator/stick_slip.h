@@ -250,6 +250,15 @@ int ss_hold_if_stuck(SsState *s, const SsParams *p, double t, double tend);
 int ss_cache_consistent(const SsState *s, const SsParams *p);
 
 /**
+ * Does the event cache (s->ev) hold what the event search would store at its time: when valid,
+ * the event function of the current segment evaluated at ev.t bit for bit (the breakaway's of a
+ * stuck mass, the stop's of a slipping one, with x - x_seg and v), outside a Zeno tail? 1 if so
+ * (or the cache is not valid), else 0. For a state from outside (an FMU state set or
+ * deserialized): a wrong cache would steer the next search (a stop or breakaway missed).
+ */
+int ss_event_cache_consistent(const SsState *s, const SsParams *p);
+
+/**
  * Friction force acting now (N): slipping -alpha*mode; stuck, the static force that balances the
  * other forces (at x = x0 with D > 0 the preload takes up to D first).
  */

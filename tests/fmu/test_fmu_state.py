@@ -112,7 +112,7 @@ def test_state_with_an_overflowing_output_rejected(make_plant, layout: dict[str,
     a step in which a stuck mass holds need not check them again; a foreign state that breaks this
     is rejected when it is set. Here the mass slides at |x| > 1 (x_start = 0, v_start = 3: x(1) =
     -1 + cos 1 + 3 sin 1 = 2.06) and k, each derived check passing at x_start = x0, is made
-    1.7e308: the energy 0.5 k x^2 overflows (the segment cache, which k contradicts, dropped)."""
+    1.7e308: the energy 0.5 k x^2 overflows (the caches, which k contradicts, dropped)."""
     log: list[tuple[str, str, str]] = []
     plant = make_plant(log=log, x_start=0.0, v_start=3.0)
     step_to(plant, 1.0, 0.1)
@@ -126,8 +126,10 @@ def test_state_with_an_overflowing_output_rejected(make_plant, layout: dict[str,
     before = plant.outputs()
     assert len(blob) == layout["size"]
     bad = _tamper(blob, layout["par.k"], "<d", 1.7e308)
-    # and the segment cache (built with the old k) out of use: a state without it is valid
+    # and the segment and event caches (built with the old k) out of use: a state without them
+    # is valid
     bad = _tamper(bad, layout["seg_valid"], "<i", 0)
+    bad = _tamper(bad, layout["ev.valid"], "<i", 0)
     with pytest.raises(FMICallException):
         restored = fmu.deSerializeFMUstate(bad)
         try:
@@ -145,6 +147,11 @@ MEMBERS = {
     "seg_valid": "model.ss.seg_valid",
     "seg.t0": "model.ss.seg.t0",
     "seg.Fs": "model.ss.seg.Fs",
+    "ev.valid": "model.ss.ev.valid",
+    "ev.g": "model.ss.ev.g",
+    "ev.dg": "model.ss.ev.dg",
+    "ev.dx": "model.ss.ev.dx",
+    "ev.v": "model.ss.ev.v",
     "inputs_dirty": "model.inputs_dirty",
     "in.u.value": "model.in.u.value",
     "par.k": "model.par.k",
@@ -213,7 +220,11 @@ VERSIONS = {
 # output is computed from the cache: a NaN there must be reported as the cache it is, not as an
 # overflowing friction output.
 CACHE = "a segment cache that contradicts the state saved with it"
+EVENTS = "an event cache that contradicts the state saved with it"
 INCONSISTENT = [
+    ("event cache g one ulp off", "ev.g", _flip_lowest_bit, EVENTS),
+    ("event cache dg one ulp off", "ev.dg", _flip_lowest_bit, EVENTS),
+    ("event cache v = 5e-324 (stuck: 0)", "ev.v", _flip_lowest_bit, EVENTS),
     ("seg_valid = 2", "seg_valid", lambda b, o: _tamper(b, o, "<i", 2), CACHE),
     ("cached t0 one ulp off", "seg.t0", _flip_lowest_bit, CACHE),
     ("cached Fs one ulp off", "seg.Fs", _flip_lowest_bit, CACHE),
@@ -268,6 +279,7 @@ def test_inconsistent_state_rejected(
     assert len(blob) == layout["size"]  # the layout compiled above is the FMU's
     assert struct.unpack_from("<i", blob, layout["seg_valid"]) == (1,)  # the cache in use
     assert struct.unpack_from("<i", blob, layout["inputs_dirty"]) == (0,)
+    assert struct.unpack_from("<i", blob, layout["ev.valid"]) == (1,)  # the breakaway search's
     bad = tamper(blob, layout[member])
     assert bad != blob
     log.clear()
@@ -285,3 +297,44 @@ def test_inconsistent_state_rejected(
     getattr(fmu, set_)(restored)
     getattr(fmu, free)(restored)
     plant.do_step(plant.time, 0.1)
+
+
+@pytest.mark.parametrize("member", ["ev.dx", "ev.v", "ev.g"])
+@pytest.mark.parametrize("version", sorted(VERSIONS), ids=lambda v: f"fmi{v}")
+def test_a_slipping_states_event_cache_is_checked(
+    layout: dict[str, int], version: int, member: str
+) -> None:
+    """The paper slide x = 1 + 1.5 cos t at t = 1: the stop search's cache holds x - x_seg and
+    v at t = 1. One ulp off, the state is refused; as saved, it goes on to the closed form."""
+    log: list[str] = []
+    fn, get, set_, free, serialize, deserialize = VERSIONS[version]
+    plant = Plant(
+        fmu_path(version), parameters={"x_start": 2.5}, logger=lambda *ln: log.append(ln[-1])
+    )
+    try:
+        step_to(plant, 1.0, 0.1)
+        fmu = plant.slave
+        state = getattr(fmu, get)()
+        blob = bytes(getattr(fmu, serialize)(state))
+        getattr(fmu, free)(state)
+        assert struct.unpack_from("<i", blob, layout["ev.valid"]) == (1,)
+        dx, v = (
+            struct.unpack_from("<d", blob, layout["ev.dx"])[0],
+            struct.unpack_from("<d", blob, layout["ev.v"])[0],
+        )
+        assert 2.5 + dx == pytest.approx(1.0 + 1.5 * math.cos(1.0), rel=1e-15, abs=0)
+        assert v == pytest.approx(-1.5 * math.sin(1.0), rel=1e-15, abs=0)
+        with pytest.raises(FMICallException):
+            restored = getattr(fmu, deserialize)(_flip_lowest_bit(blob, layout[member]))
+            try:
+                getattr(fmu, set_)(restored)
+            finally:
+                getattr(fmu, free)(restored)
+        assert f"{fn}: FMU state rejected: {EVENTS}" in log, log
+        restored = getattr(fmu, deserialize)(blob)
+        getattr(fmu, set_)(restored)
+        getattr(fmu, free)(restored)
+        step_to(plant, 2.0, 0.1)
+        assert plant.outputs().x == pytest.approx(1.0 + 1.5 * math.cos(2.0), rel=1e-14, abs=0)
+    finally:
+        plant.close()
