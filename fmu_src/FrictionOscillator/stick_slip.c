@@ -1113,30 +1113,30 @@ static int slip_fits(const Seg *s, double ta, double tend)
 
 /*
  * The end of a slipping step without x0 crossings (sigma = 0) over one sub-interval (slip_fits):
- * find_event's course when it finds no stop, from one evaluation of the segment at tend. Returns 1
- * with the event cache at tend in *end when it holds (no stop at tend, and the interior-minimum
- * test void or negative on values at hand: those at ta from the event cache c), else 0.
+ * find_event's course when it finds no stop, from one evaluation of the segment s (st's) at tend.
+ * When it holds (no stop at tend, and the interior-minimum test void or negative on values at
+ * hand: those at ta from the event cache) and, with p != NULL, the energy at tend is finite, it
+ * takes the state at tend -- the event cache there (field by field: no padding byte of a local
+ * enters a state an FMU state copies), x, v and time -- and returns 1; else 0, st unchanged.
  */
-static int slip_end(const Seg *s, const SsEventCache *c, double ta, double tend, SsEventCache *end)
+static int slip_end(SsState *st, const Seg *s, const SsParams *p, double ta, double tend)
 {
+    const SsEventCache *c = &st->ev;
     double g, dg, dx, v;
     stop_eval(s, tend - s->t0, &g, &dg, &dx, &v);
     if (is_hit(EV_STOP, g))
         return 0;
-    if (dg > 0.0 && stop_has_minima(s) &&
-        !(c->valid && c->t == ta && !(c->dg < 0.0)))
+    if (dg > 0.0 && stop_has_minima(s) && !(c->valid && c->t == ta && !(c->dg < 0.0)))
         return 0;
-    cache_store(end, tend, g, dg, dx, v);
+    /* a finite energy has a finite x and v (m > 0, k >= 0: an infinite or NaN v or x - x0 makes
+     * a term infinite or 0*inf = NaN) */
+    if (p != NULL && !isfinite(ss_energy(p, st->x_seg + dx, v)))
+        return 0;
+    cache_store(&st->ev, tend, g, dg, dx, v);
+    st->x = st->x_seg + dx;
+    st->v = v;
+    st->time = tend;
     return 1;
-}
-
-/* The state at the end of slip_end's step: its event cache, x, v and time. */
-static void slip_commit(SsState *st, const SsEventCache *end)
-{
-    st->ev = *end;
-    st->x = st->x_seg + end->dx;
-    st->v = end->v;
-    st->time = end->t;
 }
 
 double ss_energy(const SsParams *p, double x, double v)
@@ -1147,33 +1147,20 @@ double ss_energy(const SsParams *p, double x, double v)
 
 int ss_quiet_slip(SsState *st, const SsParams *p, double t, double tend)
 {
-    SsEventCache end;
-    double x;
     if ((st->mode != SS_MODE_LEFT && st->mode != SS_MODE_RIGHT) || st->tail || st->sigma != 0 ||
-        st->seg_valid != 1 || !slip_fits(&st->seg, t, tend) ||
-        !slip_end(&st->seg, &st->ev, t, tend, &end))
+        st->seg_valid != 1 || !slip_fits(&st->seg, t, tend))
         return 0;
-    /* a finite energy has a finite x and v (m > 0, k >= 0: an infinite or NaN v or x - x0 makes
-     * a term infinite or 0*inf = NaN) */
-    x = st->x_seg + end.dx;
-    if (!isfinite(ss_energy(p, x, end.v)))
-        return 0;
-    slip_commit(st, &end);
-    return 1;
+    return slip_end(st, &st->seg, p, t, tend);
 }
 
 /* slip_end within ss_advance's search (its evaluation counted): 1 with the state at tend, else 0
  * with nothing changed but the evaluation count (the search then runs as ever). */
 static int slip_to_end(SsState *st, const Seg *s, Search *q, double ta, double tend)
 {
-    SsEventCache end;
     if (!slip_fits(s, ta, tend) || out_of_budget(q, s, ta))
         return 0;
     q->evaluations++;
-    if (!slip_end(s, &st->ev, ta, tend, &end))
-        return 0;
-    slip_commit(st, &end);
-    return 1;
+    return slip_end(st, s, NULL, ta, tend);
 }
 
 int ss_hold_if_stuck(SsState *st, const SsParams *p, double t, double tend)

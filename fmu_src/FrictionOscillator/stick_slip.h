@@ -55,7 +55,8 @@ typedef struct {
     int valid;
     double t;  /**< time of the cached values (s) */
     double g;  /**< event function */
-    double dg; /**< its time derivative (0 where nothing reads it: see stop_has_minima) */
+    double dg; /**< its time derivative (of a stop without minima -- b = 0, no sinusoid, no ramp --
+                    0: nothing reads it) */
     double dx; /**< x(t) - x_seg (m), slipping segments only */
     double v;  /**< v(t) (m/s), slipping segments only */
 } SsEventCache;
@@ -225,12 +226,13 @@ int ss_advance(SsState *s, const SsParams *p, const SsInputs *in, double tend,
 int ss_stuck_for_good(const SsState *s, const SsParams *p);
 
 /**
- * A slipping step from t (the state's time, up to the communication point's rounding) to tend in
- * which nothing happens: the mass slips on (no x0 crossing, no Zeno tail), the step fits in one
- * sub-interval of the event search, the search would find no stop in it, and x, v and the energy
- * (ss_energy) at tend are finite. Then it takes the step as ss_advance would (the same doubles, in
- * one evaluation of the segment, as ss_advance counts it) and returns 1; else 0 and st is
- * unchanged (ss_advance must take the step). Needs the segment cache (seg_valid = 1).
+ * A slipping step from t (the communication point: the state's time up to its rounding) to tend
+ * in which nothing happens: the mass slips on (no x0 crossing, no Zeno tail), the step fits in one
+ * sub-interval of the event search, the search would find no stop in it and needs no value at t
+ * beyond the event cache, and x, v and the energy (ss_energy) at tend are finite. Then it takes
+ * the step as ss_advance from t would (the same doubles, in one evaluation of the segment, as
+ * ss_advance counts it) and returns 1; else 0 and st is unchanged (ss_advance must take the
+ * step). Declines without the segment cache (seg_valid = 1).
  */
 int ss_quiet_slip(SsState *st, const SsParams *p, double t, double tend);
 

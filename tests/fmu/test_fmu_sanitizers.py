@@ -1,6 +1,7 @@
 """The C drivers of the FMU sources, built by CMake (fmu_src as its own project) under ASan +
 UBSan with -Werror, and run: fmu_driver.c through the FMI 2.0 functions, model_driver.c on the
-model alone (its event hook against closed forms)."""
+model alone (its event hook against closed forms), quiet_driver.c (the quiet step against the
+full step, in lock step, on random runs)."""
 
 from __future__ import annotations
 
@@ -31,7 +32,7 @@ def sanitized_build(tmp_path_factory: pytest.TempPathFactory) -> Path:
         f"-DPython3_EXECUTABLE={sys.executable}",
     ]
     subprocess.run(configure, check=True, capture_output=True, text=True)
-    targets = ["--target", "fmu_driver", "fmu_model_driver"]
+    targets = ["--target", "fmu_driver", "fmu_model_driver", "fmu_quiet_driver"]
     subprocess.run(
         [cmake, "--build", str(build), "-j2", *targets], check=True, capture_output=True, text=True
     )
@@ -54,3 +55,9 @@ def test_fmu_sources_clean_under_sanitizers(sanitized_build: Path) -> None:
 def test_model_event_hook_under_sanitizers(sanitized_build: Path) -> None:
     run = _run(sanitized_build / "fmu_model_driver")
     assert "breakaway" in run.stdout  # the model relays solver events to fmu_log
+
+
+def test_the_quiet_step_is_the_full_step_under_sanitizers(sanitized_build: Path) -> None:
+    run = _run(sanitized_build / "fmu_quiet_driver")
+    steps, quiet, declined = (int(w.strip(",")) for w in run.stdout.split()[1:6:2])
+    assert steps == quiet + declined and quiet > steps // 4 and declined > steps // 20, run.stdout
