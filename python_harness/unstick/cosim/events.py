@@ -11,6 +11,12 @@ fires at the stick instant instead of up to h later. Other events (breakaway, re
 x0) are recorded only. At every grid point the sample is offered as in the sampled loop
 (:mod:`unstick.cosim.lockstep`), so a controller with a dwell still sees its periodic samples.
 
+The loop does not trust the FMU's lastSuccessfulTime: an early return must end inside the step,
+t < lastSuccessfulTime < t_n, or at t itself with eventHandlingNeeded, once in a row
+(:func:`~unstick.cosim.parts.refuse_early_return`, docs/spec.md §7 "The early-return rule");
+anything else stops the run with :class:`~unstick.cosim.parts.EarlyReturnRefused` before the
+outputs are read, so a misbehaving FMU can neither spin the loop nor run it backwards.
+
 The cost of a run grows with the number of events, not with T/h: with h = 1 s a paper run takes
 a few dozen doSteps (docs/performance.md).
 """
@@ -18,7 +24,14 @@ a few dozen doSteps (docs/performance.md).
 from __future__ import annotations
 
 from unstick.backends.base import NO_IMPULSE, Backend
-from unstick.cosim.parts import Pacer, Progress, SilenceWatch, StepObserver, take_answer
+from unstick.cosim.parts import (
+    Pacer,
+    Progress,
+    SilenceWatch,
+    StepObserver,
+    refuse_early_return,
+    take_answer,
+)
 from unstick.fmi.plant import Plant
 
 __all__ = ["event_steps"]
@@ -42,6 +55,7 @@ def event_steps(
     do_steps = 0
     step, sample_plant, exchange, news = plant.step, plant.sample, backend.exchange, take_answer
     pending, seq, n, t = 0.0, 0, 1, 0.0
+    zero = 0  # accepted early returns in a row at the step's own start (the early-return rule)
     while n <= n_steps:
         if pending != 0.0:
             plant.apply_impulse(pending)
@@ -50,14 +64,22 @@ def event_steps(
         t_n = n * h
         early = step(t, t_n - t)
         do_steps += 1
-        x, v, stuck, mode, stick_events = sample_plant()
         if early:
-            t = plant.time
+            t_e = plant.time
+            if t < t_e < t_n:
+                zero = 0
+            else:
+                zero = refuse_early_return(
+                    plant.model_identifier, t, t_n, t_e, plant.event_needed, zero
+                )
+            t = t_e
+            x, v, stuck, mode, stick_events = sample_plant()
             rec.sample_at(t, x, v, stuck, mode)
             if not stuck:
                 continue  # breakaway, reversal, crossing x0: recorded, not offered
         else:
-            t = t_n
+            t, zero = t_n, 0
+            x, v, stuck, mode, stick_events = sample_plant()
             rec.sample(n, x, v, stuck, mode)
             if progress is not None:
                 progress(n, n_steps)

@@ -2,7 +2,8 @@
 for answer n), :class:`SilenceWatch` (the silence rule: when a controller that stopped answering
 stops the run), :class:`StepObserver` (what the loops report: samples, impulses, answers),
 :func:`take_answer` (an answer with news, counted), and the plant's errors as one bounded line
-(:func:`plant_error_message`, :class:`PlantFailed`)."""
+(:func:`plant_error_message`, :class:`PlantFailed`), and the early-return rule
+(:func:`refuse_early_return`, :class:`EarlyReturnRefused`)."""
 
 from __future__ import annotations
 
@@ -180,6 +181,58 @@ class PlantFailed(UserError):
     After it the plant instance allows only reset and free (a sweep worker starts afresh)."""
 
 
+#: The early-return rule (docs/spec.md §7, "Early return"): early returns in a row at the step's
+#: own start (lastSuccessfulTime = t) that the event-driven loop accepts, each only with
+#: eventHandlingNeeded (an event at the communication point, FMI 3.0 §4.2.1). The next one at the
+#: same t is a spin and is refused. The C master's UNSTICK_MASTER_ZERO_PROGRESS_LIMIT is the same.
+ZERO_PROGRESS_LIMIT = 1
+
+
+class EarlyReturnRefused(PlantFailed):
+    """An FMI 3.0 early return whose lastSuccessfulTime the event-driven loop refuses (the
+    early-return rule, :func:`refuse_early_return`): one line naming the FMU, the step and the
+    value. The run stops there; the plant instance is left to be freed (a sweep worker starts
+    afresh, as after any :class:`PlantFailed`)."""
+
+
+def time_text(value: float) -> str:
+    """A time in a message: 17 significant digits (it reads back exactly), ``nan``/``inf``/``-inf``
+    spelled out; the C master writes the same text (``%.17g``)."""
+    if math.isnan(value):
+        return "nan"
+    if math.isinf(value):
+        return "inf" if value > 0 else "-inf"
+    return format(value, ".17g")
+
+
+def refuse_early_return(fmu: str, t: float, t_n: float, last: float, event: bool, zero: int) -> int:
+    """The early-return rule for an early return from ``t`` towards the grid point ``t_n`` at
+    ``last`` that is *not* inside (t, t_n), after ``zero`` accepted early returns in a row at
+    ``t``: an early return at ``last == t`` with ``event`` (eventHandlingNeeded) is accepted while
+    ``zero`` < :data:`ZERO_PROGRESS_LIMIT` (returns ``zero + 1``); anything else raises
+    :class:`EarlyReturnRefused` naming the FMU ``fmu``, the step and the value."""
+    if last == t and event and zero < ZERO_PROGRESS_LIMIT:
+        return zero + 1
+    if math.isnan(last) or math.isinf(last):
+        why = "not a finite time"
+    elif last < t:
+        why = "before the step's start: time would run backwards"
+    elif last == t and not event:
+        why = "no progress, and no eventHandlingNeeded"
+    elif last == t:
+        why = (
+            f"no progress again ({zero + 1} early returns in a row at this time, "
+            f"{ZERO_PROGRESS_LIMIT} accepted)"
+        )
+    else:
+        why = "at or beyond the step's end: an early return ends before it"
+    raise EarlyReturnRefused(
+        f"plant (FMU) error: fmi3DoStep of {fmu} from t={time_text(t)} towards "
+        f"{time_text(t_n)} returned early with lastSuccessfulTime={time_text(last)}: {why} "
+        "(the early-return rule of docs/spec.md)"
+    )
+
+
 @contextlib.contextmanager
 def plant_errors() -> Iterator[None]:
     """A failed FMI call of the plant inside the block becomes :class:`PlantFailed`, one
@@ -196,7 +249,9 @@ __all__ = [
     "SILENCE_LIMIT",
     "SILENT_SAMPLES",
     "SILENT_WALL_S",
+    "ZERO_PROGRESS_LIMIT",
     "ControllerSilent",
+    "EarlyReturnRefused",
     "Pacer",
     "PlantFailed",
     "Progress",
@@ -204,5 +259,7 @@ __all__ = [
     "StepObserver",
     "plant_error_message",
     "plant_errors",
+    "refuse_early_return",
     "take_answer",
+    "time_text",
 ]

@@ -68,6 +68,8 @@ class Fmi3Calls(FmiCalls):
         "deserializeFMUState",
     )
     free_call = "fmi3FreeInstance"
+    #: eventHandlingNeeded of the last early return
+    event_needed = False
 
     def _bind(self) -> None:
         super()._bind()
@@ -136,7 +138,10 @@ class Fmi3Calls(FmiCalls):
     def step(self, t: float, h: float) -> bool:
         """fmi3DoStep from ``t`` by ``h``: True when it returned early (``early_return``);
         :attr:`time` is the time reached, the event time exactly after an early return (the
-        instance is then in Event Mode there until the next step)."""
+        instance is then in Event Mode there until the next step): the FMU's lastSuccessfulTime
+        as it gave it, with :attr:`event_needed` its eventHandlingNeeded (the loops judge them:
+        docs/spec.md §7, "The early-return rule"). After a full step :attr:`time` is ``t + h``,
+        whatever lastSuccessfulTime says (FMI 3.0 lets it deviate)."""
         c = self._instance("doStep")
         t, h = float(t), float(h)
         if self.event_mode:
@@ -152,6 +157,7 @@ class Fmi3Calls(FmiCalls):
             raise PlantError(f"doStep at t={t!r}: the FMU asked to terminate", [])
         if early[0]:
             self.time = self._step_last[0]
+            self.event_needed = bool(event[0])
             if self.early_return:
                 self.call("enterEventMode", lambda f: f.enterEventMode())
                 self.event_mode = True

@@ -133,7 +133,10 @@ class Plant:
         self._log_events = log_events
         self._calls: FmiCalls | None = None
         self._initialized = False  # fmiXTerminate is allowed only after initialization
-        extracted = cache.extracted(self._path)
+        try:
+            extracted = cache.extracted(self._path)
+        except Exception as exc:  # fmpy's reader raises what the zip and XML parsers raise
+            raise PlantError(f"{self._path.name}: not a readable FMU ({exc})", []) from None
         self._md, self._unzipdir = extracted.md, extracted.unzipdir
         self.fmi_version = int(self._md.fmiVersion.split(".")[0])
         if fmi_version is not None and fmi_version != self.fmi_version:
@@ -217,6 +220,16 @@ class Plant:
     @time.setter
     def time(self, value: float) -> None:
         self._live().time = float(value)
+
+    @property
+    def model_identifier(self) -> str:
+        """The FMU's model identifier (its Co-Simulation binary's name), for messages."""
+        return str(self._md.coSimulation.modelIdentifier)
+
+    @property
+    def event_needed(self) -> bool:
+        """FMI 3.0: eventHandlingNeeded of the last early return (False for FMI 2.0)."""
+        return bool(getattr(self._live(), "event_needed", False))
 
     def do_step(self, t: float, h: float) -> StepResult:
         """fmiXDoStep from communication point ``t`` (must equal the plant's time) by ``h`` > 0.
