@@ -7,7 +7,11 @@
  *                 doStep(t_{n-1}, h), the point (t_n, x, stuck) recorded, the sample offered;
  *   event-driven  towards t_n, doStep(t, t_n - t); an early return records the point (t_e, x,
  *                 stuck) and, if stuck, offers the sample at t_e (its impulse set in Event Mode
- *                 there); at t_n the grid point is recorded and offered.
+ *                 there); at t_n the grid point is recorded and offered. The early return's
+ *                 lastSuccessfulTime t_e is judged first (the early-return rule, early_return()):
+ *                 t < t_e < t_n, or t_e = t with eventHandlingNeeded at most
+ *                 UNSTICK_MASTER_ZERO_PROGRESS_LIMIT times in a row; anything else fails the run
+ *                 with UNSTICK_MASTER_ERR_EARLY_RETURN before the outputs are read.
  *
  * Times are t_n = n*h, never accumulated. The controller's clock is round(t * 1e6) modulo 2^32
  * (microseconds, half to even, as Python's round). Doubles are compared exactly, as the
@@ -15,6 +19,7 @@
  */
 #include <float.h>
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "fmu_plant.h"
@@ -155,6 +160,65 @@ static int exchange(sil_t *S, tally_t *T, const double t, const double x, const 
     return UNSTICK_MASTER_OK;
 }
 
+/* ---- the early-return rule (docs/spec.md §7; unstick.cosim.parts.refuse_early_return) ------- */
+
+/* A time in a message: %.17g (it reads back exactly), nan / inf / -inf spelled out (printf's own
+ * spelling of them differs between C runtimes); the harness writes the same text. */
+static const char *time_text(char *buf, const size_t n, const double v)
+{
+    if (!(v >= -DBL_MAX))
+        (void)snprintf(buf, n, "%s", (v < 0.0) ? "-inf" : "nan");
+    else if (!(v <= DBL_MAX))
+        (void)snprintf(buf, n, "inf");
+    else
+        (void)snprintf(buf, n, "%.17g", v);
+    return buf;
+}
+
+/* The early return from t towards t_n at last (lastSuccessfulTime; event: eventHandlingNeeded)
+ * after *zero accepted early returns in a row at t: inside (t, t_n) it resets *zero, at t itself
+ * with event it counts one more while *zero < UNSTICK_MASTER_ZERO_PROGRESS_LIMIT; anything else is
+ * UNSTICK_MASTER_ERR_EARLY_RETURN with a message naming the FMU (its binary's name: the model
+ * identifier), the step and the value. */
+static int early_return(unstick_master_t *m, const double t, const double t_n, const double last,
+                        const int event, int *zero)
+{
+    char a[32], b[32], c[32], why[128];
+    const char *name = m->library_path, *p, *dot;
+    int len;
+    if (t < last && last < t_n) {
+        *zero = 0;
+        return UNSTICK_MASTER_OK;
+    }
+    if (eq(last, t) && event && *zero < UNSTICK_MASTER_ZERO_PROGRESS_LIMIT) {
+        *zero += 1;
+        return UNSTICK_MASTER_OK;
+    }
+    if (!is_finite(last))
+        (void)snprintf(why, sizeof why, "not a finite time");
+    else if (last < t)
+        (void)snprintf(why, sizeof why, "before the step's start: time would run backwards");
+    else if (eq(last, t) && !event)
+        (void)snprintf(why, sizeof why, "no progress, and no eventHandlingNeeded");
+    else if (eq(last, t))
+        (void)snprintf(why, sizeof why,
+                       "no progress again (%d early returns in a row at this time, %d accepted)",
+                       *zero + 1, UNSTICK_MASTER_ZERO_PROGRESS_LIMIT);
+    else
+        (void)snprintf(why, sizeof why, "at or beyond the step's end: an early return ends "
+                                        "before it");
+    for (p = name; *p != '\0'; ++p)
+        if (*p == '/' || *p == '\\')
+            name = p + 1;
+    dot = strrchr(name, '.');
+    len = (int)((dot != NULL) ? (size_t)(dot - name) : strlen(name));
+    return master_say(m, UNSTICK_MASTER_ERR_EARLY_RETURN,
+                      "fmi3DoStep of %.*s from t=%s towards %s returned early with "
+                      "lastSuccessfulTime=%s: %s (the early-return rule of docs/spec.md)",
+                      len, name, time_text(a, sizeof a, t), time_text(b, sizeof b, t_n),
+                      time_text(c, sizeof c, last), why);
+}
+
 /* ---- the loops ----------------------------------------------------------------------------- */
 
 #define TRY(expr)                                                                                 \
@@ -172,13 +236,13 @@ static int sampled(unstick_master_t *m, sil_t *S, tally_t *T, const double h,
     int64_t n;
     for (n = 1; n <= n_steps; ++n) {
         double x, t_reached;
-        int stuck, early;
+        int stuck, early, event;
         const double t = (double)n * h;
         if (!eq(pending, 0.0)) {
             TRY(deliver(m, T, pending));
             pending = 0.0;
         }
-        TRY(plant_step(m, (double)(n - 1) * h, h, &early, &t_reached));
+        TRY(plant_step(m, (double)(n - 1) * h, h, &early, &event, &t_reached));
         T->row->do_steps += 1;
         TRY(plant_sample(m, &x, &stuck));
         tally_point(T, t, x, stuck);
@@ -193,16 +257,21 @@ static int events(unstick_master_t *m, sil_t *S, tally_t *T, const double h,
 {
     double pending = 0.0, t = 0.0;
     int64_t n = 1;
+    int zero = 0; /* accepted early returns in a row at the step's own start */
     while (n <= n_steps) {
         double x, t_reached;
-        int stuck, early;
+        int stuck, early, event;
         const double t_n = (double)n * h;
         if (!eq(pending, 0.0)) {
             TRY(deliver(m, T, pending));
             pending = 0.0;
         }
-        TRY(plant_step(m, t, t_n - t, &early, &t_reached));
+        TRY(plant_step(m, t, t_n - t, &early, &event, &t_reached));
         T->row->do_steps += 1;
+        if (early)
+            TRY(early_return(m, t, t_n, t_reached, event, &zero));
+        else
+            zero = 0;
         TRY(plant_sample(m, &x, &stuck));
         if (early) {
             t = t_reached;

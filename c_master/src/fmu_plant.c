@@ -334,9 +334,11 @@ int plant_start(unstick_master_t *m, size_t n, const uint32_t *vrs, const double
 
 /* ---- the hot path -------------------------------------------------------------------------- */
 
-int plant_step(unstick_master_t *m, double t, double h, int *early, double *t_reached)
+int plant_step(unstick_master_t *m, double t, double h, int *early, int *event,
+               double *t_reached)
 {
     void *const inst = m->instance;
+    *event = 0;
     if (m->fmi_version == 2) {
         CALL("fmi2DoStep", m->f2.DoStep(inst, t, h, fmi2True));
         *early = 0;
@@ -344,7 +346,7 @@ int plant_step(unstick_master_t *m, double t, double h, int *early, double *t_re
         return UNSTICK_MASTER_OK;
     }
     {
-        fmi3Boolean event = fmi3False, terminate = fmi3False, returned = fmi3False;
+        fmi3Boolean handling = fmi3False, terminate = fmi3False, returned = fmi3False;
         fmi3Float64 last = t;
         if (m->event_mode) {
             fmi3Boolean a, b, c, d, e;
@@ -355,12 +357,13 @@ int plant_step(unstick_master_t *m, double t, double h, int *early, double *t_re
             m->event_mode = 0;
         }
         CALL("fmi3DoStep",
-             m->f3.DoStep(inst, t, h, fmi3True, &event, &terminate, &returned, &last));
+             m->f3.DoStep(inst, t, h, fmi3True, &handling, &terminate, &returned, &last));
         if (terminate)
             return master_say(m, UNSTICK_MASTER_ERR_FMU,
                               "fmi3DoStep at t=%.17g: the FMU asked to terminate", t);
         if (returned) {
             *early = 1;
+            *event = (handling != fmi3False);
             *t_reached = last;
             if (m->loop == UNSTICK_MASTER_EVENTS) {
                 CALL("fmi3EnterEventMode", m->f3.EnterEventMode(inst));

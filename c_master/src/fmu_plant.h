@@ -25,9 +25,12 @@ int plant_start(unstick_master_t *m, size_t n, const uint32_t *vrs, const double
                 double u, double w);
 
 /** doStep from t by h. FMI 3.0: Event Mode is left first (update discrete states, enter Step
- *  Mode); an early return sets *early = 1 and *t_reached = lastSuccessfulTime, and with Event
- *  Mode enters it there. Otherwise *early = 0 and *t_reached = t + h. */
-int plant_step(unstick_master_t *m, double t, double h, int *early, double *t_reached);
+ *  Mode); an early return sets *early = 1, *t_reached = lastSuccessfulTime as the FMU gave it
+ *  (the loop judges it: the early-return rule of cmaster.c) and *event = eventHandlingNeeded,
+ *  and with Event Mode enters it there. Otherwise *early = 0, *event = 0 and *t_reached = t + h
+ *  (whatever lastSuccessfulTime says: FMI 3.0 lets it deviate on a full step). */
+int plant_step(unstick_master_t *m, double t, double h, int *early, int *event,
+               double *t_reached);
 
 /** The sample the controller gets: x and the stuck flag. */
 int plant_sample(unstick_master_t *m, double *x, int *stuck);

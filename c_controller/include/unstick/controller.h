@@ -69,7 +69,7 @@ typedef UNSTICK_REAL unstick_real_t;
  *   -16 .. -30  per-parameter codes, UNSTICK_ERR_PARAM_BASE - <parameter id>;
  *   -32 .. -36  CAN E2E (UNSTICK_E2E_ERR_*, unstick/can_e2e.h; never returned by the core or node);
  *   -40 .. -41  parameter text parsing (UNSTICK_ERR_TEXT_*, unstick/param_text.h);
- *   -96 .. -102 the C co-simulation master (UNSTICK_MASTER_ERR_*, c_master unstick/cmaster.h).
+ *   -96 .. -103 the C co-simulation master (UNSTICK_MASTER_ERR_*, c_master unstick/cmaster.h).
  * -1 is never used, so a stray "-1 = failed" from some other convention cannot be mistaken for a
  * specific reason (the convention of OpenCyphal/libcanard).
  */

@@ -50,7 +50,7 @@ extern "C" {
 #endif
 
 /* ---------------------------------------------------------------------------------------------
- * Error codes: 0 is success, every error is negative, in -96 .. -102 (disjoint from every other
+ * Error codes: 0 is success, every error is negative, in -96 .. -103 (disjoint from every other
  * range of the C code base, unstick/controller.h). A run that fails in the controller core
  * reports the core's own code instead (UNSTICK_ERR_<FIELD>, -16 .. -30).
  */
@@ -70,6 +70,17 @@ extern "C" {
 #define UNSTICK_MASTER_ERR_TIME (-101)
 /** unstick_master_run() on a master that is not open. */
 #define UNSTICK_MASTER_ERR_CLOSED (-102)
+/** The event-driven loop refused an FMI 3.0 early return (docs/spec.md §7, "The early-return
+ *  rule"): its lastSuccessfulTime was not inside (t, t_n) -- not finite, before t, at or beyond the
+ *  grid point t_n -- or was t itself without eventHandlingNeeded, or more than
+ *  UNSTICK_MASTER_ZERO_PROGRESS_LIMIT times in a row. The run failed; unstick_master_message() names
+ *  the FMU, the step and the value. */
+#define UNSTICK_MASTER_ERR_EARLY_RETURN (-103)
+
+/** Early returns in a row at the step's own start (lastSuccessfulTime = t, with
+ *  eventHandlingNeeded: an event at the communication point) that the event-driven loop accepts;
+ *  the next one at the same t is refused (UNSTICK_MASTER_ERR_EARLY_RETURN). */
+#define UNSTICK_MASTER_ZERO_PROGRESS_LIMIT 1
 
 /** The loops (docs/spec.md §7, "The loop rule"). */
 typedef enum {
