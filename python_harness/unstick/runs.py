@@ -41,11 +41,13 @@ def run_scenario(
     sample_only: bool = False,
     sink: RowSink | None = None,
     firmware: Path | None = None,
+    fmu: Path | None = None,
 ) -> RunResult:
     """Co-simulate ``scenario`` with the controller behind ``transport``: sampled on
     t_n = n·h with the FMI ``fmi`` FMU, or with ``fmi=3`` event-driven unless ``sample_only``
-    (:class:`~unstick.cosim.session.RunSession`). With a ``sink`` the rows stream to it and
-    the result keeps only the summary."""
+    (:class:`~unstick.cosim.session.RunSession`; ``fmu``: a plant FMU file instead of the
+    installed one). With a ``sink`` the rows stream to it and the result keeps only the
+    summary."""
     session = RunSession(
         scenario,
         transport,
@@ -55,6 +57,7 @@ def run_scenario(
         timeout_s=timeout_s,
         can_log=can_log,
         firmware=firmware,
+        fmu=fmu,
     )
     return session.run(sink=sink, progress=progress)
 
@@ -110,8 +113,9 @@ class FileRuns:
     """How the CLI runs scenarios into files: the output directory ``out`` (probed and locked
     by the CLI), the transport, the ``--set`` overrides, the run settings (None: each
     scenario's own), the rows file format, whether to draw the figure, whether to show a
-    progress bar (None: when stderr is a terminal), ``pil``'s firmware, and whether
-    ``summary.json`` holds the one run's object (else a list, one object per run)."""
+    progress bar (None: when stderr is a terminal), ``pil``'s firmware, whether
+    ``summary.json`` holds the one run's object (else a list, one object per run), and the
+    plant FMU file (None: the installed one)."""
 
     out: Path
     transport: str
@@ -126,6 +130,7 @@ class FileRuns:
     progress: bool | None = None
     firmware: Path | None = None
     one_summary: bool = False
+    fmu: Path | None = None
 
 
 def run_to_files(names: Sequence[str], how: FileRuns) -> list[RunResult]:
@@ -160,6 +165,7 @@ def run_to_files(names: Sequence[str], how: FileRuns) -> list[RunResult]:
                 sample_only=how.sample_only,
                 can_log=can_log_path(stage.dir, sc.name),
                 firmware=how.firmware,
+                fmu=how.fmu,
             )
             for sc in scenarios
         ]

@@ -103,6 +103,12 @@ def add_output_options(p: argparse.ArgumentParser, default_out: str = "out") -> 
         "at the exact stick instant (CSV rows at events, marked in an 'event' column)",
     )
     p.add_argument(
+        "--fmu",
+        metavar="FILE",
+        help="plant FMU file of the --fmi version with the FrictionOscillator's interface "
+        "(docs/spec.md §4), e.g. your own build of it (default: the installed one)",
+    )
+    p.add_argument(
         "--sample-only",
         action="store_true",
         help="with --fmi 3: keep the FMI 2.0 sampled semantics (no early return)",
@@ -128,6 +134,7 @@ def file_runs(
         plot=args.plot,
         progress=args.progress,
         firmware=Path(args.firmware).resolve() if args.firmware else None,
+        fmu=Path(args.fmu).resolve() if args.fmu else None,
         one_summary=one_summary,
     )
 

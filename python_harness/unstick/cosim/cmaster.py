@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from types import TracebackType
 from typing import Any, NamedTuple
 
@@ -138,10 +139,13 @@ class Trace(NamedTuple):
     stuck_positions: FloatColumn
 
 
-def _binary(fmi: int) -> tuple[cache.Extracted, str, str]:
-    """The installed FMU of ``fmi`` extracted (once per process), its binary for this platform
-    and its resource location, as fmpy's slaves load and pass them."""
-    extracted = cache.extracted(fmu_path(fmi))
+def _binary(fmi: int, fmu: Path | None = None) -> tuple[cache.Extracted, str, str]:
+    """The installed FMU of ``fmi`` (or the FMU file ``fmu``) extracted (once per process), its
+    binary for this platform and its resource location, as fmpy's slaves load and pass them."""
+    try:
+        extracted = cache.extracted(fmu_path(fmi) if fmu is None else Path(fmu))
+    except Exception as exc:  # fmpy's reader raises what the zip and XML parsers raise
+        raise MasterError(f"C master: {fmu}: not a readable FMU ({exc})") from None
     mid = extracted.md.coSimulation.modelIdentifier
     if fmi == 2:
         library = fmi2.library_path(extracted.unzipdir, mid, fmpy.platform_tuple)
@@ -152,17 +156,24 @@ def _binary(fmi: int) -> tuple[cache.Extracted, str, str]:
 
 class CMaster:
     """One C master on the installed FMU of ``fmi`` (2 or 3): event-driven (FMI 3.0 with Event
-    Mode and early return) or sampled (FMI 2.0, or FMI 3.0 ``sample-only``). It keeps one FMU
+    Mode and early return) or sampled (FMI 2.0, or FMI 3.0 ``sample-only``); ``fmu``: an FMU
+    file of that version with the same interface instead of the installed one. It keeps one FMU
     instance, reset between runs. :class:`MasterError` when the binary cannot be loaded. Not
     thread-safe: one master per thread."""
 
-    def __init__(self, fmi: int = 3, event_driven: bool = True) -> None:
+    def __init__(self, fmi: int = 3, event_driven: bool = True, fmu: Path | None = None) -> None:
         if fmi not in (2, 3):
             raise MasterError(f"fmi must be 2 or 3, not {fmi!r}")
         if event_driven and fmi != 3:
             raise MasterError("the event-driven master needs the FMI 3.0 FMU (fmi=3)")
         self.fmi, self.event_driven = fmi, event_driven
-        extracted, library, resources = _binary(fmi)
+        extracted, library, resources = _binary(fmi, fmu)
+        version = extracted.md.fmiVersion
+        if int(version.split(".")[0]) != fmi:
+            raise MasterError(f"C master: {fmu} is an FMI {version} FMU, not FMI {fmi}")
+        missing = [role for role in _ROLES if role not in extracted.vr]
+        if missing:
+            raise MasterError(f"C master: {fmu} has no variable {', '.join(missing)}")
         self._vr = extracted.vr
         self._master = _ffi.new("unstick_master_t *")
         spec = _ffi.new("unstick_master_spec_t *")

@@ -31,7 +31,7 @@ from unstick.cosim.parts import (
     plant_errors,
 )
 from unstick.cosim.recorder import Drive, Recorder
-from unstick.errors import UserError
+from unstick.errors import UserError, quote
 from unstick.fmi.plant import Plant
 from unstick.result import RunResult
 from unstick.rows import RowSink
@@ -44,7 +44,9 @@ class RunSession:
     ``transport``: a transport string (``sil``, ``virtual``, ``ecu:<ch>``, ``socketcan:<ch>``,
     ``pil``) or a parsed one; ``realtime`` paces the loop by the wall clock; ``fmi``: the plant
     FMU, 2 (sampled) or 3 (event-driven unless ``sample_only``); ``timeout_s``: the lock-step
-    wait for one answer; ``can_log``: a CAN transport's frame log; ``firmware``: ``pil``'s ELF.
+    wait for one answer; ``can_log``: a CAN transport's frame log; ``firmware``: ``pil``'s ELF;
+    ``fmu``: a plant FMU file of that version with the same interface (docs/spec.md §4) instead
+    of the installed one (None).
     Bad settings, a run the transport cannot carry (the run-range check,
     :func:`unstick.backends.check_run`) and bad controller parameters raise
     :class:`UserError` here, before anything runs."""
@@ -60,6 +62,7 @@ class RunSession:
         timeout_s: float = LOCKSTEP_TIMEOUT_S,
         can_log: Path | None = None,
         firmware: Path | None = None,
+        fmu: Path | None = None,
     ) -> None:
         self.scenario = scenario
         self.transport = (
@@ -68,6 +71,9 @@ class RunSession:
         if fmi not in (2, 3):
             raise UserError(f"--fmi must be 2 or 3, not {fmi!r}")
         self.fmi = fmi
+        if fmu is not None and not Path(fmu).is_file():
+            raise UserError(f"plant FMU {quote(str(fmu), 120)}: no such file")
+        self.fmu = None if fmu is None else Path(fmu)
         self.event_driven = fmi == 3 and not sample_only
         if self.event_driven and realtime:
             raise UserError("the event-driven FMI 3.0 master is lock-step; use --sample-only")
@@ -89,6 +95,7 @@ class RunSession:
         event-driven, the scenario's parameters and initial inputs."""
         sc = self.scenario
         return Plant(
+            self.fmu,
             fmi_version=self.fmi,
             early_return=self.event_driven,
             parameters=sc.plant_parameters(),

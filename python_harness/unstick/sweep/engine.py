@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -221,14 +222,21 @@ def chunk_runs(
 class CEngine:
     """The C engine of one worker: a :class:`~unstick.cosim.cmaster.CMaster` on the plant FMU
     of ``fmi`` (event-driven unless ``sample_only`` or FMI 2.0), kept for the worker's life,
-    and the reference :class:`RunWorker` for the runs the master does not run. ``step``: as
-    :class:`RunWorker`'s. Not thread-safe: one per thread."""
+    and the reference :class:`RunWorker` for the runs the master does not run. ``step`` and
+    ``fmu``: as :class:`RunWorker`'s. Not thread-safe: one per thread."""
 
     def __init__(
-        self, fmi: int = 3, *, step: float | None = None, sample_only: bool = False
+        self,
+        fmi: int = 3,
+        *,
+        step: float | None = None,
+        sample_only: bool = False,
+        fmu: Path | None = None,
     ) -> None:
-        self.fmi, self.step, self.sample_only = fmi, step, sample_only
-        self.reference = RunWorker(fmi=fmi, transport="sil", step=step, sample_only=sample_only)
+        self.fmi, self.step, self.sample_only, self.fmu = fmi, step, sample_only, fmu
+        self.reference = RunWorker(
+            fmi=fmi, transport="sil", step=step, sample_only=sample_only, fmu=fmu
+        )
         self._master: CMaster | None = None
         #: runs of the last chunk the reference ran (a diagnostic)
         self.last_reference_runs = 0
@@ -248,7 +256,8 @@ class CEngine:
 
     def _cmaster(self) -> CMaster:
         if self._master is None:
-            self._master = CMaster(self.fmi, event_driven=self.fmi == 3 and not self.sample_only)
+            events = self.fmi == 3 and not self.sample_only
+            self._master = CMaster(self.fmi, event_driven=events, fmu=self.fmu)
         return self._master
 
     def run_chunk(

@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -169,8 +170,9 @@ class RunWorker:
     scenario's. Event-driven, a controller without dwell fires at the stick instants whatever
     the step, so a coarse step (1 s for the paper scenarios) gives the fine step's outcome at a
     fraction of the doSteps -- except that the grid is still where retries happen and where a
-    mass that starts inside the stuck zone is first seen (t = step). Not thread-safe: one
-    worker per thread or process."""
+    mass that starts inside the stuck zone is first seen (t = step). ``fmu``: a plant FMU file
+    of version ``fmi`` instead of the installed one. Not thread-safe: one worker per thread or
+    process."""
 
     def __init__(
         self,
@@ -179,10 +181,12 @@ class RunWorker:
         *,
         step: float | None = None,
         sample_only: bool = False,
+        fmu: Path | None = None,
     ) -> None:
         if fmi not in (2, 3):
             raise UserError(f"fmi must be 2 or 3, not {fmi!r}")
         self.fmi = fmi
+        self.fmu = fmu
         self._transport = parse_transport(transport)
         self.transport = str(self._transport)
         self.step = step
@@ -226,6 +230,7 @@ class RunWorker:
                 self._transport,
                 fmi=self.fmi,
                 sample_only=self.sample_only,
+                fmu=self.fmu,
             )
             backend = session.open_backend()
             try:
