@@ -16,7 +16,7 @@ nothing (moved, deselected, renamed) cannot go unnoticed either.
 from __future__ import annotations
 
 import os
-from collections.abc import Generator
+from collections.abc import Callable, Generator
 from pathlib import Path
 
 import pytest
@@ -85,3 +85,21 @@ def vcan_channel() -> str:
     if not Path(f"/sys/class/net/{VCAN_CHANNEL}").exists():
         pytest.skip(f"no SocketCAN interface {VCAN_CHANNEL} (run under scripts/with-vcan)")
     return VCAN_CHANNEL
+
+
+@pytest.fixture(scope="session")
+def faulty_fmu(tmp_path_factory: pytest.TempPathFactory) -> Callable[..., Path]:
+    """``faulty_fmu(fault, start=2.0)``: the misbehaving FMI 3.0 test FMU of tests/faulty_fmu.py
+    (the plant's own sources, its fmi3DoStep wrapped to misbehave as ``fault`` from the
+    communication point ``start`` on), built once per session."""
+    from faulty_fmu import build_faulty_fmu
+
+    root = tmp_path_factory.mktemp("faulty-fmu")
+    built: dict[tuple[str, float], Path] = {}
+
+    def get(fault: str, start: float = 2.0) -> Path:
+        if (fault, start) not in built:
+            built[fault, start] = build_faulty_fmu(fault, root, start)
+        return built[fault, start]
+
+    return get

@@ -1,0 +1,146 @@
+"""A misbehaving FMI 3.0 plant FMU for the early-return rule's tests (docs/spec.md §7): the
+installed ``FrictionOscillator-fmi3.fmu``'s own shipped sources (its ``sources/`` and
+``buildDescription.xml``) compiled as they are, their ``fmi3DoStep`` renamed in its object file
+(objcopy) and wrapped by ``tests/fmu/faulty_step.c``, which reports from a given communication
+point on an early return with a lastSuccessfulTime that a trusting master would take as the new
+time. Every other fmi3 function is the plant's own; the FMU's model identifier is
+``FaultyOscillator``. The fault is a compile definition of this test build only: the product FMU
+is untouched. Import as ``from faulty_fmu import build_faulty_fmu`` (``tests/`` is on the
+path)."""
+
+from __future__ import annotations
+
+import math
+import re
+import shutil
+import subprocess
+import zipfile
+from pathlib import Path
+from xml.etree import ElementTree as etree
+
+import fmpy
+from unstick.fmi.installed import fmu_path
+
+#: The faults of faulty_step.c (FAULT_KIND), by name.
+FAULTS: dict[str, int] = {
+    "at-start": 1,  # early return at t, no eventHandlingNeeded, no step
+    "spin": 2,  # early return at t with eventHandlingNeeded, at every call
+    "beyond": 3,  # the plant's step, then lastSuccessfulTime = t + 2h
+    "nan": 4,  # ... lastSuccessfulTime = NaN
+    "backwards": 5,  # ... lastSuccessfulTime = t - h
+    "inf": 6,  # ... lastSuccessfulTime = +inf
+    "event-at-start": 7,  # early return at t with eventHandlingNeeded once per point: accepted
+}
+MODEL_IDENTIFIER = "FaultyOscillator"
+SHIM = Path(__file__).resolve().parent / "fmu" / "faulty_step.c"
+FMI_HEADERS = Path(fmpy.__file__).parent / "c-code"
+PLATFORM = "x86_64-linux"
+
+
+def _tool(name: str) -> str:
+    found = shutil.which(name)
+    assert found, f"{name} is required to build the faulty test FMU (.ci/run installs it)"
+    return found
+
+
+def _run(cmd: list[str]) -> None:
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    assert proc.returncode == 0, f"{' '.join(cmd)}: {proc.stderr}"
+
+
+def build_faulty_fmu(fault: str, into: Path, start: float = 0.0) -> Path:
+    """``into/FaultyOscillator-<fault>-from-<start>.fmu``: the plant whose fmi3DoStep from the
+    communication point ``start`` on misbehaves as ``fault`` (a key of :data:`FAULTS`)."""
+    gcc, objcopy, nm = _tool("gcc"), _tool("objcopy"), _tool("nm")
+    real = fmu_path(3)
+    work = into / f"build-{fault}-{start!r}"
+    work.mkdir(parents=True)
+    with zipfile.ZipFile(real) as z:
+        z.extractall(work / "fmu")
+    sources = work / "fmu" / "sources"
+    build = etree.parse(str(sources / "buildDescription.xml")).getroot()
+    names = [f.get("name") for f in build.iter("SourceFile")]
+    assert names, "the installed FMU's buildDescription.xml names no source file"
+    flags = ["-std=c99", "-O2", "-fPIC", f"-I{sources}", f"-I{FMI_HEADERS}"]
+    objects = []
+    for name in names:
+        obj = work / (Path(name).stem + ".o")
+        _run([gcc, *flags, "-c", str(sources / name), "-o", str(obj)])
+        symbols = subprocess.run([nm, str(obj)], capture_output=True, text=True, check=True)
+        if any(line.split()[-2:] == ["T", "fmi3DoStep"] for line in symbols.stdout.splitlines()):
+            _run([objcopy, "--redefine-sym", "fmi3DoStep=unstick_plant_fmi3DoStep", str(obj)])
+        objects.append(str(obj))
+    shim = work / "faulty_step.o"
+    defines = [f"-DFAULT_KIND={FAULTS[fault]}", f"-DFAULT_FROM={start!r}"]
+    _run([gcc, *flags, "-Wall", "-Wextra", "-Werror", *defines, "-c", str(SHIM), "-o", str(shim)])
+    library = work / f"{MODEL_IDENTIFIER}.so"
+    _run([gcc, "-shared", "-o", str(library), *objects, str(shim), "-lm"])
+    md = (work / "fmu" / "modelDescription.xml").read_text(encoding="utf-8")
+    marker = 'modelIdentifier="FrictionOscillator"'
+    assert md.count(marker) == 1, "the installed FMU's model identifier moved"
+    md = md.replace(marker, f'modelIdentifier="{MODEL_IDENTIFIER}"')
+    out = into / f"{MODEL_IDENTIFIER}-{fault}-from-{start!r}.fmu"
+    with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("modelDescription.xml", md)
+        z.write(library, f"binaries/{PLATFORM}/{MODEL_IDENTIFIER}.so")
+    return out
+
+
+#: The faults the early-return rule refuses (all but the rule-abiding event at the step's start).
+REFUSED = [f for f in FAULTS if f != "event-at-start"]
+
+#: paper-spring (h = 0.01 s, from x = 2.5 slipping: x = 1 + 1.5 cos t) has no mode switch before
+#: it crosses x0 = 0 at t = arccos(-2/3) = 2.30 s, so with the fault from t = 2 the first faulty
+#: doStep is the 201st, from t_200 = 200 h towards t_201 = 201 h (times as the loop computes them).
+SCENARIO = "paper-spring"
+H = 0.01
+FAULT_AT = 2.0
+GRID_STEPS_BEFORE = 200
+T, T_N = GRID_STEPS_BEFORE * H, (GRID_STEPS_BEFORE + 1) * H
+assert T == FAULT_AT and math.acos(-2.0 / 3.0) > T_N
+
+
+def faulty_last(fault: str, t: float = T, t_n: float = T_N) -> float:
+    """The lastSuccessfulTime faulty_step.c reports on the step from t towards t_n (h = t_n - t)."""
+    h = t_n - t
+    return {
+        "at-start": t,
+        "spin": t,
+        "beyond": t + 2.0 * h,
+        "nan": math.nan,
+        "backwards": t - h,
+        "inf": math.inf,
+    }[fault]
+
+
+#: What a refusal names: the FMU, the step (from t towards t_n) and the value.
+REFUSAL = re.compile(
+    r"fmi3DoStep of (?P<fmu>\w+) from t=(?P<t>\S+) towards (?P<t_n>\S+) returned early with "
+    r"lastSuccessfulTime=(?P<last>\S+): "
+)
+
+
+def assert_names_the_fault(message: str, fault: str) -> None:
+    """``message`` names the faulty FMU, the first faulty step and its lastSuccessfulTime, the
+    times read back exactly."""
+    m = REFUSAL.search(message)
+    assert m is not None, message
+    assert m["fmu"] == MODEL_IDENTIFIER
+    assert (float(m["t"]), float(m["t_n"])) == (T, T_N)
+    last, want = float(m["last"]), faulty_last(fault)
+    assert last == want or (math.isnan(last) and math.isnan(want)), message
+    assert "\n" not in message
+
+
+__all__ = [
+    "FAULTS",
+    "GRID_STEPS_BEFORE",
+    "MODEL_IDENTIFIER",
+    "REFUSED",
+    "SCENARIO",
+    "T_N",
+    "T",
+    "assert_names_the_fault",
+    "build_faulty_fmu",
+    "faulty_last",
+]
