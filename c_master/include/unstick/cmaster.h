@@ -229,7 +229,8 @@ typedef struct {
     int64_t do_steps;      /**< fmiXDoStep calls */
     int64_t event_points;  /**< early returns (event-driven: the recorded event instants) */
     int32_t status;        /**< UNSTICK_MASTER_OK, or why the run failed (then the rest is
-                                undefined): UNSTICK_MASTER_ERR_*, or a controller core code */
+                                undefined but do_steps and event_points, which count up to the
+                                failure): UNSTICK_MASTER_ERR_*, or a controller core code */
     int32_t converged;     /**< 1: stuck at the end with |final_x - r| <= band */
 } unstick_master_row_t;
 
