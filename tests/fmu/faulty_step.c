@@ -28,7 +28,8 @@
 /* the plant's own fmi3DoStep, renamed in its object file */
 fmi3DoStepTYPE unstick_plant_fmi3DoStep;
 
-/* FAULT_KIND 7: the communication point of the last early return at t (one per point) */
+/* FAULT_KIND 7: the communication point of the last early return at t (one per point; a new
+ * run's first point differs from the last run's last one) */
 static double g_zero_at = -1.0;
 
 fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoint,
@@ -39,7 +40,7 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
 {
     const double t = currentCommunicationPoint, h = communicationStepSize;
     const int faulty = (t >= FAULT_FROM);
-    const int at_start = FAULT_KIND == 1 || FAULT_KIND == 2 || (FAULT_KIND == 7 && t > g_zero_at);
+    const int at_start = FAULT_KIND == 1 || FAULT_KIND == 2 || (FAULT_KIND == 7 && t != g_zero_at);
     fmi3Status status;
     if (faulty && at_start && eventHandlingNeeded != NULL && terminateSimulation != NULL &&
         earlyReturn != NULL && lastSuccessfulTime != NULL) {

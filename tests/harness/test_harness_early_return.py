@@ -114,6 +114,7 @@ def test_an_event_at_the_step_start_is_accepted_once_in_a_row(faulty_fmu: Faulty
     sc = load_scenario(SCENARIO)
     result = run_scenario(sc, "sil", fmi=3, fmu=faulty_fmu("event-at-start", start=0.0))
     legit = run_scenario(sc, "sil", fmi=3)
+    assert result.do_steps == 2 * legit.do_steps  # each doStep after an early return at t
     assert result.converged and legit.converged
     assert result.final_x == legit.final_x
     assert result.impulse_times == legit.impulse_times
