@@ -11,6 +11,7 @@ path)."""
 from __future__ import annotations
 
 import math
+import os
 import re
 import shutil
 import subprocess
@@ -35,6 +36,8 @@ MODEL_IDENTIFIER = "FaultyOscillator"
 SHIM = Path(__file__).resolve().parent / "fmu" / "faulty_step.c"
 FMI_HEADERS = Path(fmpy.__file__).parent / "c-code"
 PLATFORM = "x86_64-linux"
+#: The sanitizers of c_controller/tools/run-sanitized-tests, for the plant built under it.
+SANITIZE = ["-fsanitize=address,undefined", "-fno-omit-frame-pointer"]
 
 
 def _tool(name: str) -> str:
@@ -62,6 +65,8 @@ def build_faulty_fmu(fault: str, into: Path, start: float = 0.0) -> Path:
     names = [f.get("name") for f in build.iter("SourceFile")]
     assert names, "the installed FMU's buildDescription.xml names no source file"
     flags = ["-std=c99", "-O2", "-fPIC", f"-I{sources}", f"-I{FMI_HEADERS}"]
+    if os.environ.get("UNSTICK_EXPECT_SANITIZED") == "1":  # the sanitized run: the plant too
+        flags += SANITIZE
     objects = []
     for name in names:
         obj = work / (Path(name).stem + ".o")
@@ -74,7 +79,8 @@ def build_faulty_fmu(fault: str, into: Path, start: float = 0.0) -> Path:
     defines = [f"-DFAULT_KIND={FAULTS[fault]}", f"-DFAULT_FROM={start!r}"]
     _run([gcc, *flags, "-Wall", "-Wextra", "-Werror", *defines, "-c", str(SHIM), "-o", str(shim)])
     library = work / f"{MODEL_IDENTIFIER}.so"
-    _run([gcc, "-shared", "-o", str(library), *objects, str(shim), "-lm"])
+    sanitize = SANITIZE if os.environ.get("UNSTICK_EXPECT_SANITIZED") == "1" else []
+    _run([gcc, "-shared", *sanitize, "-o", str(library), *objects, str(shim), "-lm"])
     md = (work / "fmu" / "modelDescription.xml").read_text(encoding="utf-8")
     marker = 'modelIdentifier="FrictionOscillator"'
     assert md.count(marker) == 1, "the installed FMU's model identifier moved"

@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 import multiprocessing
 import multiprocessing.pool
+import os
 import struct
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -71,7 +72,10 @@ def in_child() -> Iterator[Child]:
 
 
 def _c_rows(fmu: Path | None, n: int = 1) -> tuple[np.ndarray, str]:
-    """paper-spring n times through one C master (event-driven) on ``fmu``, and its message."""
+    """paper-spring n times through one C master (event-driven) on ``fmu``, and its message;
+    in the child, whose binding is the sanitized one in the sanitized run."""
+    expect = os.environ.get("UNSTICK_EXPECT_SANITIZED", "0") == "1"
+    assert bool(lib.unstick_binding_sanitized()) == expect
     with CMaster(fmi=3, event_driven=True, fmu=fmu) as master:
         rows = master.run(MasterRuns.of_scenarios([load_scenario(SCENARIO)] * n))
         return rows, master.message
