@@ -16,8 +16,8 @@ from unstick.scenario import Scenario
 @dataclass(frozen=True)
 class ChunkJob:
     """What a worker needs to run one chunk: the base scenario, how to run it (the transport,
-    the FMI version, the engine: ``c`` or ``python``), and for each run its index and the
-    values of the axes (one array per axis)."""
+    the FMI version and plant FMU, the engine: ``c`` or ``python``), and for each run its index
+    and the values of the axes (one array per axis)."""
 
     index: int
     base: Scenario
@@ -26,6 +26,8 @@ class ChunkJob:
     runs: Sequence[int]
     values: Mapping[str, npt.NDArray[Any] | Sequence[Any]]
     engine: str = "python"
+    #: the plant FMU file (None: the installed one), at the same path on every worker
+    fmu: str | None = None
 
 
 @dataclass(frozen=True)

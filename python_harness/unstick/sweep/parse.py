@@ -9,6 +9,8 @@ error)::
     transport = "sil"              # any `unstick run --transport` (default sil)
     engine = "auto"                # auto (default): the C master on sil, else python; c; python
     fmi = 3                        # 3: the event-driven FMI 3.0 master (default); 2: sampled
+    fmu = "my-plant.fmu"           # a plant FMU of that version (relative to this file) instead
+                                   #   of the installed one (`unstick run --fmu`)
     step = 1.0                     # run settings of every run (default: the base scenario's)
     stop_time = 20.0
     samples = 100                  # N: the number of draws of the random axes
@@ -42,6 +44,8 @@ from importlib.resources import files
 from pathlib import Path
 from typing import Any
 
+from fmpy import read_model_description
+
 from unstick.backends import check_run
 from unstick.backends.base import parse_transport
 from unstick.errors import UserError, quote
@@ -63,6 +67,7 @@ _TOP_KEYS = (
     "transport",
     "engine",
     "fmi",
+    "fmu",
     "step",
     "stop_time",
     "samples",
@@ -155,6 +160,7 @@ def sweep_from_dict(
     fmi = data.get("fmi", 3)
     if fmi not in (2, 3) or isinstance(fmi, bool):
         raise UserError(f"{where}: fmi: expected 2 or 3, got {quote(fmi)}")
+    fmu = _fmu(data.get("fmu"), int(fmi), where, folder)
     base = _run_settings(base, data.get("step"), data.get("stop_time"), where)
     try:  # the run-range check once, for the base (an axis of step or stop_time: per run)
         check_run(parse_transport(transport), base.step, base.stop_time, False)
@@ -186,6 +192,7 @@ def sweep_from_dict(
         description=description,
         transport=transport,
         fmi=int(fmi),
+        fmu=fmu,
         fixed=fixed,
         links=tuple(links),
         samples=samples or 0,
@@ -207,6 +214,25 @@ def _base(raw: object, where: str, folder: Path | None) -> Scenario:
         return load_scenario(ref)
     except UserError as exc:
         raise UserError(f"{where}: base: {exc}") from None
+
+
+def _fmu(raw: object, fmi: int, where: str, folder: Path | None) -> str | None:
+    """``fmu``: a plant FMU file of version ``fmi`` (relative to the sweep file), as an absolute
+    path; None: the installed one."""
+    if raw is None:
+        return None
+    if not isinstance(raw, str) or not raw:
+        raise UserError(f"{where}: fmu: expected an FMU file, got {quote(raw)}")
+    path = Path(raw) if folder is None else folder / raw
+    if not path.is_file():
+        raise UserError(f"{where}: fmu: no such file {quote(str(path), 120)}")
+    try:
+        version = read_model_description(str(path)).fmiVersion
+    except Exception as exc:  # fmpy's reader raises what the zip and XML parsers raise
+        raise UserError(f"{where}: fmu: {path.name} is not a readable FMU ({exc})") from None
+    if not version.startswith(f"{fmi}."):
+        raise UserError(f"{where}: fmu: {path.name} is an FMI {version} FMU, not FMI {fmi}")
+    return str(path.resolve())
 
 
 def _transport(raw: object, where: str) -> str:

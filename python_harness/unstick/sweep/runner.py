@@ -58,21 +58,23 @@ Progress = Callable[[int, int], None]
 _LOCAL = threading.local()
 
 
-def _run_worker(fmi: int, transport: str) -> RunWorker:
-    """This thread's RunWorker for (fmi, transport), made once and reused by every chunk."""
-    cache: dict[tuple[int, str], RunWorker] = _LOCAL.__dict__.setdefault("workers", {})
-    key = (fmi, transport)
+def _run_worker(fmi: int, transport: str, fmu: str | None) -> RunWorker:
+    """This thread's RunWorker for (fmi, transport, fmu), made once and reused by every
+    chunk."""
+    cache: dict[tuple[int, str, str | None], RunWorker] = _LOCAL.__dict__.setdefault("workers", {})
+    key = (fmi, transport, fmu)
     if key not in cache:
-        cache[key] = RunWorker(fmi=fmi, transport=transport)
+        path = None if fmu is None else Path(fmu)
+        cache[key] = RunWorker(fmi=fmi, transport=transport, fmu=path)
     return cache[key]
 
 
-def _c_engine(fmi: int) -> CEngine:
-    """This thread's C engine for ``fmi``, made once and reused by every chunk."""
-    cache: dict[int, CEngine] = _LOCAL.__dict__.setdefault("engines", {})
-    if fmi not in cache:
-        cache[fmi] = CEngine(fmi)
-    return cache[fmi]
+def _c_engine(fmi: int, fmu: str | None) -> CEngine:
+    """This thread's C engine for (fmi, fmu), made once and reused by every chunk."""
+    cache: dict[tuple[int, str | None], CEngine] = _LOCAL.__dict__.setdefault("engines", {})
+    if (fmi, fmu) not in cache:
+        cache[fmi, fmu] = CEngine(fmi, fmu=None if fmu is None else Path(fmu))
+    return cache[fmi, fmu]
 
 
 def run_chunk(job: ChunkJob) -> ChunkResult:
@@ -80,7 +82,7 @@ def run_chunk(job: ChunkJob) -> ChunkResult:
     raises for a run: a run that raises anything is recorded as failed with its message."""
     start = time.perf_counter()
     if job.engine == "c":
-        engine = _c_engine(job.fmi)
+        engine = _c_engine(job.fmi, job.fmu)
         outcomes = engine.run_chunk(job.base, job.values)
         return ChunkResult(
             job.index,
@@ -89,7 +91,7 @@ def run_chunk(job: ChunkJob) -> ChunkResult:
             _worker_name(),
             engine.last_reference_runs,
         )
-    worker = _run_worker(job.fmi, job.transport)
+    worker = _run_worker(job.fmi, job.transport, job.fmu)
     rows: dict[str, list[Any]] = {name: [] for name in OUTCOME_COLUMNS}
     for i in range(len(job.runs)):
         row = run_outcome(worker, job.base, {name: col[i] for name, col in job.values.items()})
@@ -230,6 +232,7 @@ def _jobs(spec: SweepSpec, pending: Sequence[int], engine: str) -> Iterator[Chun
             base=spec.base,
             transport=spec.transport,
             fmi=spec.fmi,
+            fmu=spec.fmu,
             runs=range(start, stop),
             values={name: col[start:stop] for name, col in columns.items()},
             engine=engine,

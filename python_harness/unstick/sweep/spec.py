@@ -15,6 +15,7 @@ import hashlib
 import json
 import math
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -84,6 +85,8 @@ class SweepSpec:
     description: str = ""
     transport: str = "sil"
     fmi: int = 3
+    #: the plant FMU file (absolute), None: the installed one; its SHA-256 is part of the hash
+    fmu: str | None = None
     fixed: dict[str, Value] = field(default_factory=dict)
     links: tuple[Link, ...] = ()
     samples: int = 0
@@ -155,7 +158,7 @@ class SweepSpec:
     @functools.cached_property
     def _hash(self) -> str:
         h = hashlib.sha256()
-        doc = {
+        doc: dict[str, object] = {
             "format": FORMAT_VERSION,
             "base": asdict(self.base) | {"description": ""},
             "transport": self.transport,
@@ -167,6 +170,8 @@ class SweepSpec:
             "seed": self.seed,
             "chunk_size": self.runs_per_chunk,
         }
+        if self.fmu is not None:  # the FMU's bytes decide the runs (the installed one's: no key)
+            doc["fmu_sha256"] = hashlib.sha256(Path(self.fmu).read_bytes()).hexdigest()
         h.update(json.dumps(doc, sort_keys=True, default=repr).encode())
         for name, col in self.columns().items():
             h.update(name.encode() + b"\0" + str(col.dtype).encode() + b"\0")

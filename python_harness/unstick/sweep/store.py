@@ -225,6 +225,7 @@ def _totals(spec: SweepSpec, counts: Counts, stats: SweepStats) -> dict[str, Any
         "base": spec.base.name,
         "transport": spec.transport,
         "fmi": spec.fmi,
+        "fmu": spec.fmu,
         "engine": stats.engine,
         "reference_runs": stats.reference_runs,
         "axes": [
