@@ -558,25 +558,28 @@ static int out_of_budget(Search *q, const Seg *s, double t)
 static int stop_has_minima(const Seg *s) { return !(s->b == 0.0 && s->A == 0.0 && s->f1 == 0.0); }
 
 /* The stop's event function g = mode*v of a slipping segment at tau, its derivative mode*a (0
- * where nothing reads it: !stop_has_minima), and the motion there (x - x_seg, v). */
+ * where nothing reads it: !stop_has_minima; not computed with dg = NULL, a search that reads g
+ * only: the sinusoid's sine of seg_rhs is most of it), and the motion there (x - x_seg, v). */
 static void stop_eval(const Seg *s, double tau, double *g, double *dg, double *dx, double *v)
 {
     const double sd = (double)s->mode;
     seg_eval(s, tau, dx, v);
     *g = sd * *v;
-    *dg = stop_has_minima(s)
-              ? sd * ((seg_rhs(s, tau) - s->b * *v - s->k * (s->xs + *dx)) / s->m)
-              : 0.0;
+    if (dg != NULL)
+        *dg = stop_has_minima(s)
+                  ? sd * ((seg_rhs(s, tau) - s->b * *v - s->k * (s->xs + *dx)) / s->m)
+                  : 0.0;
 }
 
 /* The breakaway's event function g = threshold - |F| of a stuck segment at tau, and its
- * derivative. */
+ * derivative (dg = NULL: not wanted). */
 static void break_eval(const Seg *s, double tau, double *g, double *dg)
 {
     double F, dF;
     seg_stuck_force(s, tau, &F, &dF);
     *g = s->thr - fabs(F);
-    *dg = -sgn(F) * dF;
+    if (dg != NULL)
+        *dg = -sgn(F) * dF;
 }
 
 static int same_double(double a, double b) { return memcmp(&a, &b, sizeof a) == 0; }
@@ -605,13 +608,17 @@ int ss_event_cache_consistent(const SsState *st, const SsParams *p)
            same_double(v, c->v);
 }
 
+/* The event function of a kind at absolute time t, counted against the budget: g, its
+ * derivative (dg may be NULL: not computed) and the motion there. */
 static void event_eval_xv(const Seg *s, Search *q, int kind, double t, double *g, double *dg,
                           double *dx_out, double *v_out)
 {
     double tau = t - s->t0;
     if (out_of_budget(q, s, t)) {
         /* no evaluation beyond the budget: every loop stops at its next budget check */
-        *g = *dg = *dx_out = *v_out = (double)NAN;
+        *g = *dx_out = *v_out = (double)NAN;
+        if (dg != NULL)
+            *dg = (double)NAN;
         return;
     }
     q->evaluations++;
@@ -628,7 +635,8 @@ static void event_eval_xv(const Seg *s, Search *q, int kind, double t, double *g
         *dx_out = dx;
         *v_out = v;
         *g = sg * ((s->xs - s->x0) + dx);
-        *dg = sg * v;
+        if (dg != NULL)
+            *dg = sg * v;
     }
 }
 
@@ -645,10 +653,10 @@ static double bisect_event(const Seg *s, Search *q, int kind, double lo, double 
 {
     int i;
     for (i = 0; i < BISECT_MAX_ITER && !out_of_budget(q, s, lo); ++i) {
-        double mid = lo + 0.5 * (hi - lo), g, dg;
+        double mid = lo + 0.5 * (hi - lo), g;
         if (!(mid > lo && mid < hi))
             break;
-        event_eval(s, q, kind, mid, &g, &dg);
+        event_eval(s, q, kind, mid, &g, NULL);
         if (is_hit(kind, g))
             hi = mid;
         else
@@ -771,8 +779,8 @@ static int find_event(const Seg *s, Search *q, int kind, double ta, double tend,
         have_a = 1; /* from here on: the values at the end of the sub-interval before */
         sampled = 1;
         if (!no_min && dga < 0.0 && dgb > 0.0) {
-            double tm = bisect_min(s, q, kind, ta, tb), gm, dgm;
-            event_eval(s, q, kind, tm, &gm, &dgm);
+            double tm = bisect_min(s, q, kind, ta, tb), gm;
+            event_eval(s, q, kind, tm, &gm, NULL);
             if (is_hit(kind, gm)) {
                 *tev = bisect_event(s, q, kind, ta, tm);
                 return q->error == 0;

@@ -88,9 +88,9 @@ def test_the_fmus_bytes_are_in_the_spec_hash_its_path_is_not(
     ("fmu", "says"),
     [
         (3, "fmu: expected an FMU file, got 3"),
-        ("missing.fmu", "fmu: no such file"),
-        ("installed-fmi2", "FrictionOscillator.fmu is an FMI 2.0 FMU, not FMI 3"),
-        ("not-a-zip", "not-a-zip.fmu is not a readable FMU"),
+        ("missing.fmu", "missing.fmu': no such file"),
+        ("installed-fmi2", "FrictionOscillator.fmu': an FMI 2.0 FMU, not FMI 3"),
+        ("not-a-zip", "not-a-zip.fmu': not a readable FMU"),
     ],
 )
 def test_a_bad_fmu_key_is_one_line(tmp_path: Path, fmu: object, says: str) -> None:

@@ -34,8 +34,9 @@ import numpy.typing as npt
 
 from unstick import _cmaster
 from unstick.controller import PARAM_IDS
-from unstick.errors import UnstickError
+from unstick.errors import UnstickError, UserError
 from unstick.fmi import cache, fmi2, fmi3
+from unstick.fmi.foreign import check_plant_fmu
 from unstick.fmi.installed import fmu_path
 from unstick.result import convergence_band
 from unstick.scenario import Scenario
@@ -142,8 +143,13 @@ class Trace(NamedTuple):
 def _binary(fmi: int, fmu: Path | None = None) -> tuple[cache.Extracted, str, str]:
     """The installed FMU of ``fmi`` (or the FMU file ``fmu``) extracted (once per process), its
     binary for this platform and its resource location, as fmpy's slaves load and pass them."""
+    if fmu is not None:
+        try:
+            fmu = check_plant_fmu(Path(fmu), fmi)
+        except UserError as exc:
+            raise MasterError(f"C master: {exc}") from None
     try:
-        extracted = cache.extracted(fmu_path(fmi) if fmu is None else Path(fmu))
+        extracted = cache.extracted(fmu_path(fmi) if fmu is None else fmu)
     except Exception as exc:  # fmpy's reader raises what the zip and XML parsers raise
         raise MasterError(f"C master: {fmu}: not a readable FMU ({exc})") from None
     mid = extracted.md.coSimulation.modelIdentifier

@@ -31,7 +31,8 @@ from unstick.cosim.parts import (
     plant_errors,
 )
 from unstick.cosim.recorder import Drive, Recorder
-from unstick.errors import UserError, quote
+from unstick.errors import UserError
+from unstick.fmi.foreign import check_plant_fmu
 from unstick.fmi.plant import Plant
 from unstick.result import RunResult
 from unstick.rows import RowSink
@@ -71,9 +72,7 @@ class RunSession:
         if fmi not in (2, 3):
             raise UserError(f"--fmi must be 2 or 3, not {fmi!r}")
         self.fmi = fmi
-        if fmu is not None and not Path(fmu).is_file():
-            raise UserError(f"plant FMU {quote(str(fmu), 120)}: no such file")
-        self.fmu = None if fmu is None else Path(fmu)
+        self.fmu = None if fmu is None else check_plant_fmu(Path(fmu), fmi)
         self.event_driven = fmi == 3 and not sample_only
         if self.event_driven and realtime:
             raise UserError("the event-driven FMI 3.0 master is lock-step; use --sample-only")

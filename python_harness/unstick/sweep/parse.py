@@ -44,11 +44,10 @@ from importlib.resources import files
 from pathlib import Path
 from typing import Any
 
-from fmpy import read_model_description
-
 from unstick.backends import check_run
 from unstick.backends.base import parse_transport
 from unstick.errors import UserError, quote
+from unstick.fmi.foreign import check_plant_fmu
 from unstick.scenario import Scenario, Value, load_scenario, shipped_scenarios
 from unstick.sweep.axes import count, grid_runs, number, read_axes, read_links
 from unstick.sweep.engine import DEFAULT_ENGINE, resolve_engine
@@ -224,15 +223,10 @@ def _fmu(raw: object, fmi: int, where: str, folder: Path | None) -> str | None:
     if not isinstance(raw, str) or not raw:
         raise UserError(f"{where}: fmu: expected an FMU file, got {quote(raw)}")
     path = Path(raw) if folder is None else folder / raw
-    if not path.is_file():
-        raise UserError(f"{where}: fmu: no such file {quote(str(path), 120)}")
     try:
-        version = read_model_description(str(path)).fmiVersion
-    except Exception as exc:  # fmpy's reader raises what the zip and XML parsers raise
-        raise UserError(f"{where}: fmu: {path.name} is not a readable FMU ({exc})") from None
-    if not version.startswith(f"{fmi}."):
-        raise UserError(f"{where}: fmu: {path.name} is an FMI {version} FMU, not FMI {fmi}")
-    return str(path.resolve())
+        return str(check_plant_fmu(path, fmi))
+    except UserError as exc:
+        raise UserError(f"{where}: fmu: {exc}") from None
 
 
 def _transport(raw: object, where: str) -> str:
