@@ -35,7 +35,7 @@ from unstick.sweep.store import ChunkStore, MemoryStore
 
 if TYPE_CHECKING:
     import pandas as pd
-    from distributed import Client
+    from distributed import Client, LocalCluster
 
 __all__ = [
     "MAX_WORKERS_PER_CORE",
@@ -148,7 +148,8 @@ def connect(scheduler: str | None = None, workers: int | None = None) -> Iterato
     """A Dask client: of the cluster at ``scheduler`` (or ``$DASK_SCHEDULER_ADDRESS``), else of
     a new LocalCluster with ``workers`` single-threaded worker processes (default: one per
     core), closed at the end. UserError when the scheduler cannot be reached."""
-    from distributed import Client, LocalCluster
+    import dask
+    from distributed import Client
 
     address = scheduler_address(scheduler)
     check_workers(workers, address)
@@ -166,7 +167,43 @@ def connect(scheduler: str | None = None, workers: int | None = None) -> Iterato
         return
     n = workers if workers is not None else (os.cpu_count() or 1)
     dashboard = ":0" if importlib.util.find_spec("bokeh") is not None else None
-    cluster = LocalCluster(
+    with dask.config.set(LOCAL_CLUSTER_CONFIG):  # read as the servers start
+        cluster = _local_cluster(n, dashboard)
+    try:
+        # the results come from the workers themselves, not forwarded by the scheduler
+        with Client(cluster, direct_to_workers=True) as client:
+            yield client
+    finally:
+        with signals.held():  # cut short, it leaves its scratch directory to exit's cleanup
+            cluster.close()
+
+
+#: Dask's settings for the local cluster a sweep starts itself (an existing cluster keeps its
+#: own). The diagnostics that run on timers cost CPU on the sweep's own cores: the scheduler
+#: and both nannies live in the driver process, which with 2 workers on 2 cores takes its CPU
+#: from them. Measured on a quiet LocalCluster of 2 workers (bench_sweep.py, docs/performance.md
+#: "Sweeps"): the driver 56 ms/s idle with Dask's defaults, 10 ms/s with these; the two workers
+#: 88 ms/s together, 9 ms/s.
+LOCAL_CLUSTER_CONFIG: dict[str, object] = {
+    # every server's event-loop tick, only timed to warn of a blocked loop (default 20 ms: 50
+    # callbacks a second on each of the scheduler, the nannies and the workers)
+    "distributed.admin.tick.interval": "1s",
+    # the CPU / memory / network / disk samples of each server, for the dashboard's graphs
+    # (default 500 ms)
+    "distributed.admin.system-monitor.interval": "5s",
+    # the nanny's check of its worker against the memory limit, and the worker's own (pause,
+    # spill): a sweep worker's memory is flat (default 100 ms)
+    "distributed.worker.memory.monitor-interval": "1s",
+    # the statistical profiler of each worker's thread, the dashboard's profile page: it
+    # samples the chunk being run every 10 ms
+    "distributed.worker.profile.enabled": False,
+}
+
+
+def _local_cluster(n: int, dashboard: str | None) -> LocalCluster:
+    from distributed import LocalCluster
+
+    return LocalCluster(
         n_workers=n,
         threads_per_worker=1,
         processes=True,
@@ -179,12 +216,6 @@ def connect(scheduler: str | None = None, workers: int | None = None) -> Iterato
         # the workers' temporary files (extracted FMUs) go where this process puts its own
         env={"TMPDIR": tempfile.gettempdir()},
     )
-    try:
-        with Client(cluster) as client:
-            yield client
-    finally:
-        with signals.held():  # cut short, it leaves its scratch directory to exit's cleanup
-            cluster.close()
 
 
 def dashboard_link(client: Client) -> str | None:
