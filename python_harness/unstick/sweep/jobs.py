@@ -15,26 +15,31 @@ from unstick.scenario import Scenario
 
 @dataclass(frozen=True)
 class ChunkJob:
-    """What a worker needs to run one chunk: the base scenario, how to run it (the transport,
-    the FMI version, the engine: ``c`` or ``python``), and for each run its index and the
-    values of the axes (one array per axis)."""
+    """What a worker needs to run one chunk and write its rows: the base scenario, how to run
+    it (the transport, the FMI version, the engine: ``c`` or ``python``), for each run its
+    index and the values of the axes and links (one array each), the sweep's seed, and the
+    proof the chunk's file carries (:func:`unstick.sweep.store.chunk_proof`)."""
 
     index: int
     base: Scenario
     transport: str
     fmi: int
-    runs: Sequence[int]
+    runs: range
     values: Mapping[str, npt.NDArray[Any] | Sequence[Any]]
     engine: str = "python"
+    seed: int = 0
+    proof: Mapping[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
 class ChunkResult:
-    """The outcome rows of one chunk (column → values: a list, or a numpy array whose NaN in
-    an integer or boolean column is a null), with where and how long it ran."""
+    """One chunk, run: its rows as the bytes of its Parquet file (made on the worker,
+    :func:`unstick.sweep.store.chunk_file`: the driver stores them as they are), how many runs
+    it holds, and where and how long it ran."""
 
     index: int
-    outcomes: dict[str, Sequence[Any]]
+    parquet: bytes
+    runs: int
     compute_s: float
     worker: str
     #: runs the C engine left to the reference (values it cannot vouch for, failed runs)

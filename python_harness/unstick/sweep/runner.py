@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import importlib.util
+import itertools
 import logging
 import os
 import tempfile
@@ -30,8 +31,8 @@ from unstick.sweep.jobs import ChunkJob, ChunkResult, SweepStats
 from unstick.sweep.outcome import OUTCOME_COLUMNS, RunWorker, run_outcome
 from unstick.sweep.parse import load_sweep, sweep_from_dict
 from unstick.sweep.scheduler import probe
-from unstick.sweep.spec import SweepSpec
-from unstick.sweep.store import ChunkStore, MemoryStore
+from unstick.sweep.spec import MAX_CHUNK, SweepSpec
+from unstick.sweep.store import ChunkStore, MemoryStore, chunk_file, chunk_proof
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -44,6 +45,7 @@ __all__ = [
     "connect",
     "max_workers",
     "run_chunk",
+    "run_chunks",
     "run_sweep",
     "scheduler_address",
 ]
@@ -75,27 +77,40 @@ def _c_engine(fmi: int) -> CEngine:
     return cache[fmi]
 
 
-def run_chunk(job: ChunkJob) -> ChunkResult:
-    """Run one chunk on this worker (the task Dask schedules), with the job's engine. Never
-    raises for a run: a run that raises anything is recorded as failed with its message."""
+def run_chunk(job: ChunkJob, worker: str | None = None) -> ChunkResult:
+    """Run one chunk on this worker with the job's engine, and make its Parquet file
+    (:func:`~unstick.sweep.store.chunk_file`). Never raises for a run: a run that raises
+    anything is recorded as failed with its message."""
     start = time.perf_counter()
+    reference_runs = 0
     if job.engine == "c":
         engine = _c_engine(job.fmi)
         outcomes = engine.run_chunk(job.base, job.values)
-        return ChunkResult(
-            job.index,
-            outcomes,
-            time.perf_counter() - start,
-            _worker_name(),
-            engine.last_reference_runs,
-        )
-    worker = _run_worker(job.fmi, job.transport)
-    rows: dict[str, list[Any]] = {name: [] for name in OUTCOME_COLUMNS}
-    for i in range(len(job.runs)):
-        row = run_outcome(worker, job.base, {name: col[i] for name, col in job.values.items()})
-        for name in OUTCOME_COLUMNS:
-            rows[name].append(row.get(name))
-    return ChunkResult(job.index, dict(rows), time.perf_counter() - start, _worker_name())
+        reference_runs = engine.last_reference_runs
+    else:
+        run_worker = _run_worker(job.fmi, job.transport)
+        outcomes = {name: [] for name in OUTCOME_COLUMNS}
+        for i in range(len(job.runs)):
+            values = {name: col[i] for name, col in job.values.items()}
+            row = run_outcome(run_worker, job.base, values)
+            for name in OUTCOME_COLUMNS:
+                outcomes[name].append(row.get(name))
+    parquet = chunk_file(job, outcomes)
+    return ChunkResult(
+        job.index,
+        parquet,
+        len(job.runs),
+        time.perf_counter() - start,
+        _worker_name() if worker is None else worker,
+        reference_runs,
+    )
+
+
+def run_chunks(jobs: Sequence[ChunkJob]) -> list[ChunkResult]:
+    """Run chunks one after the other on this worker (the task Dask schedules:
+    :func:`chunks_per_task` of them)."""
+    worker = _worker_name()
+    return [run_chunk(job, worker) for job in jobs]
 
 
 def _worker_name() -> str:
@@ -252,8 +267,10 @@ def resolve(spec: SweepSpec | str | Path | Mapping[str, Any]) -> SweepSpec:
 
 
 def _jobs(spec: SweepSpec, pending: Sequence[int], engine: str) -> Iterator[ChunkJob]:
-    """The chunk jobs, made as they are submitted (each carries its slice of the run table)."""
+    """The chunk jobs, made as they are submitted (each carries its slice of the run table and
+    the proof its file will carry)."""
     columns = spec.columns()
+    spec_hash = spec.spec_hash()
     for index in pending:
         start, stop = spec.chunk_bounds(index)
         yield ChunkJob(
@@ -264,12 +281,36 @@ def _jobs(spec: SweepSpec, pending: Sequence[int], engine: str) -> Iterator[Chun
             runs=range(start, stop),
             values={name: col[start:stop] for name, col in columns.items()},
             engine=engine,
+            seed=spec.seed,
+            proof=chunk_proof(spec, spec_hash, index),
         )
 
 
-#: Chunks in flight per worker: enough that no worker waits for the driver, few enough that the
+#: Tasks in flight per worker: enough that no worker waits for the driver, few enough that the
 #: driver and the scheduler hold a bounded part of the run table.
 IN_FLIGHT_PER_WORKER = 3
+
+#: The most runs one task gets, per engine, in whole chunks (:func:`chunks_per_task`). Dask
+#: costs the driver's process (client and scheduler) some 5 ms of CPU per task on this
+#: machine (docs/performance.md, "Sweeps"), a C-engine chunk of 4 096 runs takes a worker
+#: some 0.18 s: four chunks a task make that cost 0.7 % of the work, not 3 %. A Python-engine
+#: chunk is already seconds.
+TASK_RUNS: dict[str, int] = {"c": 4 * MAX_CHUNK, "python": MAX_CHUNK // 2}
+
+
+def chunks_per_task(engine: str, runs_per_chunk: int, remaining: int, workers: int) -> int:
+    """How many of the ``remaining`` chunks the next task gets: as many as make
+    :data:`TASK_RUNS` of ``engine``, but no more than a ``2 * workers``-th of the remaining
+    chunks (guided self-scheduling), so that the tasks shrink towards the end of the sweep and
+    the last ones are single chunks: no worker waits long for another one's last task."""
+    most = max(1, TASK_RUNS.get(engine, 1) // max(1, runs_per_chunk))
+    return max(1, min(most, remaining // (2 * max(1, workers))))
+
+
+def _chunk_names(jobs: Sequence[ChunkJob]) -> str:
+    if len(jobs) == 1:
+        return f"chunk {jobs[0].index}"
+    return f"chunks {', '.join(str(j.index) for j in jobs)}"
 
 
 def execute(
@@ -281,9 +322,10 @@ def execute(
     done_runs: int = 0,
     engine: str = "python",
 ) -> SweepStats:
-    """Submit the ``pending`` chunks of ``spec`` to ``client`` -- a bounded number in flight,
-    the next one as each finishes -- and hand each result to ``on_chunk`` as it finishes.
-    UserError when Dask gives a chunk up (its workers kept dying) or a worker cannot run it."""
+    """Submit the ``pending`` chunks of ``spec`` to ``client`` in tasks of
+    :func:`chunks_per_task` chunks -- a bounded number of tasks in flight, the next one as each
+    finishes -- and hand each chunk's result to ``on_chunk`` as its task finishes. UserError
+    when Dask gives a task up (its workers kept dying) or a worker cannot run it."""
     from distributed import as_completed
 
     stats = SweepStats(workers=_n_workers(client), engine=engine)
@@ -291,14 +333,19 @@ def execute(
     start = time.perf_counter()
     prefix = f"unstick-sweep-{spec.spec_hash()[:12]}"
     jobs = _jobs(spec, pending, engine)
-    live: set[Any] = set()
+    remaining = len(pending)
+    live: dict[Any, list[ChunkJob]] = {}
     queue = as_completed()
 
     def submit_next() -> None:
-        job = next(jobs, None)
-        if job is not None:
-            future = client.submit(run_chunk, job, key=f"{prefix}-{job.index}", pure=False)
-            live.add(future)
+        nonlocal remaining
+        k = chunks_per_task(engine, spec.runs_per_chunk, remaining, stats.workers)
+        batch = list(itertools.islice(jobs, k))
+        if batch:
+            remaining -= len(batch)
+            key = f"{prefix}-{batch[0].index}"
+            future = client.submit(run_chunks, batch, key=key, pure=False)
+            live[future] = batch
             queue.add(future)
 
     for _ in range(max(2, IN_FLIGHT_PER_WORKER * stats.workers)):
@@ -307,27 +354,28 @@ def execute(
         progress(done_runs, total)
     try:
         for future in queue:
-            live.discard(future)
+            batch = live.pop(future)
             try:
-                result: ChunkResult = future.result()
+                results: list[ChunkResult] = future.result()
             except Exception as exc:
                 raise UserError(
-                    f"sweep chunk {future.key.rsplit('-', 1)[-1]} failed on the cluster: "
+                    f"sweep {_chunk_names(batch)} failed on the cluster: "
                     f"{type(exc).__name__}: {shorten(str(exc), 200)}"
                 ) from None
             future.release()
             submit_next()
-            on_chunk(result)
-            n = len(result.outcomes["error"])
-            stats.runs_executed += n
-            stats.chunks_executed += 1
-            stats.compute_s += result.compute_s
-            stats.reference_runs += result.reference_runs
-            per = stats.chunks_per_worker
-            per[result.worker] = per.get(result.worker, 0) + 1
-            done_runs += n
-            if progress is not None:
-                progress(done_runs, total)
+            for result in results:
+                on_chunk(result)
+                n = result.runs
+                stats.runs_executed += n
+                stats.chunks_executed += 1
+                stats.compute_s += result.compute_s
+                stats.reference_runs += result.reference_runs
+                per = stats.chunks_per_worker
+                per[result.worker] = per.get(result.worker, 0) + 1
+                done_runs += n
+                if progress is not None:
+                    progress(done_runs, total)
     finally:
         for f in live:
             f.cancel()

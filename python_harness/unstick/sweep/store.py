@@ -23,7 +23,7 @@ import dataclasses
 import json
 import math
 import re
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -39,7 +39,7 @@ from unstick.output.files import (
     write_json,
 )
 from unstick.output.staging import Staging
-from unstick.sweep.jobs import ChunkResult, SweepStats
+from unstick.sweep.jobs import ChunkJob, ChunkResult, SweepStats
 from unstick.sweep.maps import MapAccumulator
 from unstick.sweep.outcome import OUTCOME_COLUMNS
 from unstick.sweep.spec import SweepSpec
@@ -55,6 +55,7 @@ __all__ = [
     "ChunkStore",
     "MemoryStore",
     "check_chunk",
+    "chunk_file",
     "chunk_proof",
     "chunk_schema",
     "chunk_table",
@@ -121,24 +122,45 @@ def chunk_schema(columns: dict[str, np.ndarray]) -> pa.Schema:
     return pa.schema(fields)
 
 
-def chunk_table(
-    spec: SweepSpec, spec_hash: str, columns: dict[str, np.ndarray], result: ChunkResult
-) -> pa.Table:
-    """One chunk's rows: ``run``, ``seed``, every axis and link value, the outcome columns;
-    its schema metadata proves the runs it holds (:func:`chunk_proof`)."""
+def chunk_table(job: ChunkJob, outcomes: Mapping[str, Sequence[Any]]) -> pa.Table:
+    """The rows of the chunk of ``job`` with the ``outcomes`` of its runs (column -> values: a
+    list, or a numpy array whose NaN in an integer or boolean column is a null): ``run``,
+    ``seed``, every axis and link value, the outcome columns; its schema metadata proves the
+    runs it holds (``job.proof``, :func:`chunk_proof`)."""
     import pyarrow as pa
 
-    start, stop = spec.chunk_bounds(result.index)
+    n = len(job.runs)
     data: dict[str, pa.Array] = {
-        "run": pa.array(np.arange(start, stop, dtype=np.int64)),
-        "seed": pa.array(np.full(stop - start, spec.seed, dtype=np.int64)),
+        "run": pa.array(np.arange(job.runs.start, job.runs.stop, dtype=np.int64)),
+        "seed": pa.array(np.full(n, job.seed, dtype=np.int64)),
     }
-    for name, col in columns.items():
-        data[name] = pa.array(col[start:stop])
+    for name, col in job.values.items():
+        data[name] = pa.array(col)
     for name, dtype in OUTCOME_COLUMNS.items():
-        data[name] = _outcome_array(result.outcomes[name], dtype)
-    proof = json.dumps(chunk_proof(spec, spec_hash, result.index), sort_keys=True).encode()
+        data[name] = _outcome_array(outcomes[name], dtype)
+    proof = json.dumps(dict(job.proof), sort_keys=True).encode()
     return pa.table(data).replace_schema_metadata({CHUNK_META_KEY: proof})
+
+
+def _parquet_options(schema: pa.Schema) -> dict[str, Any]:
+    """How the chunk files and ``sweep.parquet`` are written: no dictionary for the floating
+    columns (the axis draws and the outcomes' reals hardly ever repeat: trying one is a third
+    of the write's time), pyarrow's defaults otherwise."""
+    import pyarrow as pa
+
+    return {"use_dictionary": [f.name for f in schema if not pa.types.is_floating(f.type)]}
+
+
+def chunk_file(job: ChunkJob, outcomes: Mapping[str, Sequence[Any]]) -> bytes:
+    """The bytes of the Parquet file of :func:`chunk_table` (what a worker sends back: the
+    driver stores them without decoding them)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = chunk_table(job, outcomes)
+    sink = pa.BufferOutputStream()
+    pq.write_table(table, sink, **_parquet_options(table.schema))
+    return bytes(sink.getvalue())
 
 
 def check_chunk(
@@ -259,15 +281,16 @@ class MemoryStore:
 
     def __init__(self, spec: SweepSpec) -> None:
         self.spec = spec
-        self.hash = spec.spec_hash()
-        self._columns = spec.columns()
         self._tables: dict[int, pa.Table] = {}
 
     def pending(self) -> list[int]:
         return list(range(self.spec.n_chunks))
 
     def write(self, result: ChunkResult) -> None:
-        table = chunk_table(self.spec, self.hash, self._columns, result)
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        table = pq.ParquetFile(pa.BufferReader(result.parquet)).read()
         self._tables[result.index] = table.replace_schema_metadata(None)
 
     def finish(self, stats: SweepStats, *, table: bool = True) -> pd.DataFrame | None:
@@ -395,13 +418,11 @@ class ChunkStore(contextlib.AbstractContextManager["ChunkStore"]):
         return todo
 
     def write(self, result: ChunkResult) -> None:
-        import pyarrow.parquet as pq
-
+        """Store a chunk's file as the worker made it (:func:`chunk_file`), atomically."""
         self.start()
-        table = chunk_table(self.spec, self.hash, self._columns, result)
         path = self.chunk_path(result.index)
         with atomic_path(path) as tmp, output_errors(path):
-            pq.write_table(table, tmp)
+            tmp.write_bytes(result.parquet)
 
     # ---- results --------------------------------------------------------------------------
     def _read_chunk(self, index: int) -> pa.Table:
@@ -410,7 +431,9 @@ class ChunkStore(contextlib.AbstractContextManager["ChunkStore"]):
 
         path = self.chunk_path(index)
         try:
-            table = pq.read_table(path).replace_schema_metadata(None)
+            # one file: ParquetFile, not read_table's dataset layer (half the CPU)
+            with pq.ParquetFile(path) as file:
+                table = file.read().replace_schema_metadata(None)
         except (OSError, pa.ArrowException) as exc:
             raise UserError(
                 f"{quote(str(path), 200)}: cannot read the chunk "
@@ -451,7 +474,8 @@ class ChunkStore(contextlib.AbstractContextManager["ChunkStore"]):
                     for i in range(self.spec.n_chunks):
                         chunk = self._read_chunk(i)
                         if writer is None:
-                            writer = pq.ParquetWriter(path, chunk.schema)
+                            options = _parquet_options(chunk.schema)
+                            writer = pq.ParquetWriter(path, chunk.schema, **options)
                         writer.write_table(chunk)
                         counts.add(chunk)
                         if acc is not None:
