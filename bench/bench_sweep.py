@@ -22,10 +22,12 @@ and 10 000 with the Python engine beside it; the driver's memory; the progress b
    [2, 3]; their ratio.
 4. **scaling**: the same sweep (x_start uniform in [2, 3], paper-spring-disturbed, h = 1 s,
    10 s) on a LocalCluster of 1 and of 2 worker processes through ``run_sweep`` with the C
-   engine; runs/s from the sweep's wall time (cluster start excluded), and the driver's CPU
-   time per run. 10^6 runs, the size of the target: at 10^5 runs (25 chunks of 4096) the
-   last chunk alone is some 8 % of the 2-worker sweep (one worker idles while the other
-   finishes it), and the ratio measured the tail, not the throughput.
+   engine, as ``unstick sweep`` runs it (chunk files and ``sweep.parquet`` in a directory, no
+   table kept); runs/s from the wall time of ``run_sweep`` (cluster start excluded, the table
+   written from the chunks included) and of the runs alone, the workers' and the driver's CPU
+   time per run (W, D) and the ceiling they set, 2W/(W + D). 10^6 runs, the size of the
+   target: the fixed costs (the first chunk's imports on each worker, the table at the end)
+   weigh less in the ratio the longer the sweep.
 5. **million**: ``unstick sweep`` of 10^6 runs of that sweep (``--engine c``, 2 workers, the
    progress bar on) as a child process: its wall time from start to exit (cluster start, the
    table and the totals included), the driver's resident memory sampled every 0.2 s (and its
@@ -249,38 +251,46 @@ def sweep_toml(n_runs: int) -> str:
 
 def timed_sweep(n_runs: int, workers: int, engine: str = "c") -> dict[str, float]:
     """Runs/s of the sweep on a fresh LocalCluster of ``workers`` processes (cluster start
-    timed apart), and the driver's memory."""
+    timed apart), as ``unstick sweep`` runs it: the chunks and ``sweep.parquet`` written to a
+    directory, no table kept (``table=False``), no maps. The CPU time of the driver's process
+    (the scheduler and the nannies included) and of the workers in the sweep, per run."""
+    import json
+
     from unstick.sweep import run_sweep
     from unstick.sweep.runner import connect
 
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    t0 = time.perf_counter()
-    driver0 = time.process_time()
-    with connect(None, workers) as client:
-        cpu0 = client.run(time.process_time)  # also: the workers are up
-        t1 = time.perf_counter()
-        table = run_sweep(sweep_doc(n_runs), client, maps=False, engine=engine)
-        t2 = time.perf_counter()
-        driver_cpu = time.process_time() - driver0
-        cpu1 = client.run(time.process_time)
-    assert table is not None
+    with tempfile.TemporaryDirectory(prefix="bench-sweep-scaling-") as tmp:
+        t0 = time.perf_counter()
+        with connect(None, workers) as client:
+            cpu0 = client.run(time.process_time)  # also: the workers are up
+            t1 = time.perf_counter()
+            driver0 = time.process_time()
+            run_sweep(
+                sweep_doc(n_runs), client, out_dir=tmp, maps=False, engine=engine, table=False
+            )
+            driver_cpu = time.process_time() - driver0
+            t2 = time.perf_counter()
+            cpu1 = client.run(time.process_time)
+        totals = json.loads((Path(tmp) / "sweep.json").read_text(encoding="utf-8"))
     worker_cpu = sum(cpu1[w] - cpu0[w] for w in cpu1 if w in cpu0)
-    assert len(table) == n_runs and table["error"].isna().all()
+    assert totals["runs"] == n_runs and totals["failed"] == 0, totals
     rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     return {
         "runs": n_runs,
         "workers": workers,
         "engine": engine,  # type: ignore[dict-item]
         "cluster_start_s": t1 - t0,
-        "sweep_s": t2 - t1,
+        "sweep_s": t2 - t1,  # the runs, then sweep.parquet and sweep.json from the chunks
+        "runs_s": totals["wall_time_s"],  # the runs alone: first task submitted to last stored
         "total_s": time.perf_counter() - t0,
         "runs_per_s": n_runs / (t2 - t1),
+        "runs_per_s_runs_alone": n_runs / totals["wall_time_s"],
         "worker_cpu_per_run_s": worker_cpu / n_runs,
-        "driver_cpu_per_run_s": driver_cpu / n_runs,  # the scheduler's threads included
+        "driver_cpu_per_run_s": driver_cpu / n_runs,  # the scheduler's, the nannies' included
         "runs_per_s_on_free_cores": workers * n_runs / worker_cpu,
-        "converged_share": float(table["converged"].mean()),
+        "converged_share": totals["converged"] / n_runs,
         "driver_rss_growth_mb": (rss1 - rss0) / 1024,
-        "table_mb": float(table.memory_usage(deep=True).sum()) / 1e6,
     }
 
 
@@ -473,21 +483,26 @@ def main() -> int:
         )
     if "scaling" in parts:
         n = 2000 if quick else 1_000_000
+        before = load()
         one = timed_sweep(n, 1)
         two = timed_sweep(n, 2)
+        w, d = two["worker_cpu_per_run_s"], two["driver_cpu_per_run_s"]
         report["scaling"] = {
             "one": one,
             "two": two,
             "speedup": two["runs_per_s"] / one["runs_per_s"],
-            "load": load(),
+            "speedup_runs_alone": two["runs_per_s_runs_alone"] / one["runs_per_s_runs_alone"],
+            "ceiling_2w_over_w_plus_d": 2 * w / (w + d),
+            "load": f"{before} -> {load()}",
         }
         print(
             f"scaling, {n} runs, C engine: 1 worker {one['runs_per_s']:.0f} runs/s, 2 workers "
-            f"{two['runs_per_s']:.0f} runs/s: {two['runs_per_s'] / one['runs_per_s']:.2f}x; "
-            f"worker CPU per run {one['worker_cpu_per_run_s'] * 1e6:.1f} / "
-            f"{two['worker_cpu_per_run_s'] * 1e6:.1f} us, driver CPU per run "
-            f"{one['driver_cpu_per_run_s'] * 1e6:.1f} / {two['driver_cpu_per_run_s'] * 1e6:.1f} us "
-            f"(load {load()})"
+            f"{two['runs_per_s']:.0f} runs/s: {report['scaling']['speedup']:.3f}x "
+            f"({report['scaling']['speedup_runs_alone']:.3f}x the runs alone, without the "
+            f"table); worker CPU per run {one['worker_cpu_per_run_s'] * 1e6:.1f} / "
+            f"{w * 1e6:.1f} us, the driver's {one['driver_cpu_per_run_s'] * 1e6:.2f} / "
+            f"{d * 1e6:.2f} us: ceiling 2W/(W+D) {2 * w / (w + d):.3f}x (load "
+            f"{report['scaling']['load']})"
         )
     if "million" in parts:
         sizes = (1_000, 10_000) if quick else (10_000, 100_000, 1_000_000)
