@@ -33,12 +33,12 @@ def schedule(engine: str, runs_per_chunk: int, chunks: int, workers: int) -> lis
 
 
 def test_a_million_c_engine_runs_on_two_workers() -> None:
-    """10^6 runs are 245 chunks of 4 096: tasks of 4 chunks (16 384 runs) while 16 or more are
-    left (a task gets at most a quarter of what is left), then 17 // 4 = 4, 13 // 4 = 3,
-    10 // 4 = 2, 8 // 4 = 2, and the last 6 one by one."""
+    """10^6 runs are 245 chunks of 4 096: tasks of 2 chunks (8 192 runs) while 8 or more are
+    left (a task gets at most a quarter of what is left): 119 of them, from 245 left down to 9;
+    then the last 7 one by one."""
     sizes = schedule("c", MAX_CHUNK, 245, 2)
-    assert TASK_RUNS["c"] // MAX_CHUNK == 4
-    assert sizes == [4] * 57 + [4, 3, 2, 2] + [1] * 6
+    assert TASK_RUNS["c"] // MAX_CHUNK == 2
+    assert sizes == [2] * 119 + [1] * 7
 
 
 def test_python_engine_chunks_of_4096_runs_are_one_task_each() -> None:

@@ -291,11 +291,12 @@ def _jobs(spec: SweepSpec, pending: Sequence[int], engine: str) -> Iterator[Chun
 IN_FLIGHT_PER_WORKER = 3
 
 #: The most runs one task gets, per engine, in whole chunks (:func:`chunks_per_task`). Dask
-#: costs the driver's process (client and scheduler) some 5 ms of CPU per task on this
+#: costs the driver's process (client and scheduler) some 3-5 ms of CPU per task on this
 #: machine (docs/performance.md, "Sweeps"), a C-engine chunk of 4 096 runs takes a worker
-#: some 0.18 s: four chunks a task make that cost 0.7 % of the work, not 3 %. A Python-engine
-#: chunk is already seconds.
-TASK_RUNS: dict[str, int] = {"c": 4 * MAX_CHUNK, "python": MAX_CHUNK // 2}
+#: some 0.18 s: two chunks a task halve that cost (to 1 %), and keep the progress bar's
+#: steps (a task's runs arrive together) at 8 192 runs, some 0.2 s of a 2-worker sweep. A
+#: Python-engine chunk is already seconds.
+TASK_RUNS: dict[str, int] = {"c": 2 * MAX_CHUNK, "python": MAX_CHUNK // 2}
 
 
 def chunks_per_task(engine: str, runs_per_chunk: int, remaining: int, workers: int) -> int:
