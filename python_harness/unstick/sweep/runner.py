@@ -196,9 +196,9 @@ def connect(scheduler: str | None = None, workers: int | None = None) -> Iterato
 #: Dask's settings for the local cluster a sweep starts itself (an existing cluster keeps its
 #: own). The diagnostics that run on timers cost CPU on the sweep's own cores: the scheduler
 #: and both nannies live in the driver process, which with 2 workers on 2 cores takes its CPU
-#: from them. Measured on a quiet LocalCluster of 2 workers (bench_sweep.py, docs/performance.md
-#: "Sweeps"): the driver 56 ms/s idle with Dask's defaults, 10 ms/s with these; the two workers
-#: 88 ms/s together, 9 ms/s.
+#: from them. Measured on an idle LocalCluster of 2 workers (docs/performance.md, "Sweeps"):
+#: the driver 56 ms of CPU per second with Dask's defaults, 11 ms/s with these; the two workers
+#: 88 ms/s together, 8 ms/s.
 LOCAL_CLUSTER_CONFIG: dict[str, object] = {
     # every server's event-loop tick, only timed to warn of a blocked loop (default 20 ms: 50
     # callbacks a second on each of the scheduler, the nannies and the workers)
@@ -291,7 +291,7 @@ def _jobs(spec: SweepSpec, pending: Sequence[int], engine: str) -> Iterator[Chun
 IN_FLIGHT_PER_WORKER = 3
 
 #: The most runs one task gets, per engine, in whole chunks (:func:`chunks_per_task`). Dask
-#: costs the driver's process (client and scheduler) some 3-5 ms of CPU per task on this
+#: costs the driver's process (client and scheduler) some 5-7 ms of CPU per task on this
 #: machine (docs/performance.md, "Sweeps"), a C-engine chunk of 4 096 runs takes a worker
 #: some 0.18 s: two chunks a task halve that cost (to 1 %), and keep the progress bar's
 #: steps (a task's runs arrive together) at 8 192 runs, some 0.2 s of a 2-worker sweep. A
