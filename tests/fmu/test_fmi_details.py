@@ -351,7 +351,7 @@ def test_fmi2_instantiate_says_when_the_importers_memory_runs_out(unzipped) -> N
     cb = _callbacks2(log)
     cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(lambda n, size: None)
     fmu = _slave(unzipped, 2)
-    with pytest.raises(Exception, match="[Ff]ailed to instantiate"):
+    with pytest.raises(Exception, match=r"[Ff]ailed to instantiate"):
         fmu.instantiate(callbacks=cb)
     assert log.errors() == ["fmi2Instantiate: out of memory (the instance)"], log.lines
 

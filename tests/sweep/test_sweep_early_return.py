@@ -100,3 +100,38 @@ def test_a_bad_fmu_key_is_one_line(tmp_path: Path, fmu: object, says: str) -> No
     with pytest.raises(UserError) as info:
         sweep_from_dict("bad", doc, "bad.toml", tmp_path)
     assert says in str(info.value) and "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize("engine", ["c", "python"])
+def test_a_worker_runs_only_the_fmu_the_sweep_was_planned_with(
+    faulty_fmu: Callable[..., Path], tmp_path: Path, engine: str
+) -> None:
+    """The FMU file rebuilt at the same path after the sweep was planned (or another file at
+    that path on a worker): the spec hash holds the planned bytes, so the chunk is refused by
+    name instead of running another plant -- and a worker that ran the first file before does
+    not keep running it from its cache."""
+    from unstick.sweep.runner import _jobs, run_chunk
+
+    plant = tmp_path / "plant.fmu"
+    shutil.copyfile(fmu_path(3), plant)
+    doc = {"base": "paper-spring", "fmi": 3, "fmu": str(plant), "axes": {"x_start": [2.5, 2.7]}}
+    spec = sweep_from_dict("rebuilt", doc, "rebuilt.toml", tmp_path)
+    (job,) = list(_jobs(spec, [0], engine))
+    first = run_chunk(job)  # runs, and leaves this thread's engine cached for the file
+    assert _errors(first) == [None, None]
+    shutil.copyfile(faulty_fmu("nan"), plant)  # rebuilt at the same path
+    with pytest.raises(UserError, match="not the file the sweep was planned with"):
+        run_chunk(job)
+    replanned = sweep_from_dict("rebuilt", doc, "rebuilt.toml", tmp_path)
+    assert replanned.spec_hash() != spec.spec_hash()
+    (job,) = list(_jobs(replanned, [0], engine))
+    errors = _errors(run_chunk(job))  # the new file's runs, not the cached engine's old ones
+    assert len(errors) == 2 and all("lastSuccessfulTime=nan" in str(e) for e in errors), errors
+
+
+def _errors(result: object) -> list[object]:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(pa.BufferReader(result.parquet))  # type: ignore[attr-defined]
+    return list(table.column("error").to_pylist())

@@ -45,7 +45,8 @@ def _cleanup() -> None:
 atexit.register(_cleanup)
 
 
-def _digest(path: Path) -> str:
+def file_sha256(path: Path) -> str:
+    """SHA-256 of the file's bytes, computed once per (path, inode, size, mtime) in a process."""
     st = path.stat()
     key = (str(path), st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns)
     digest = _DIGESTS.get(key)
@@ -56,7 +57,7 @@ def _digest(path: Path) -> str:
 
 def extracted(path: Path) -> Extracted:
     """The parsed model description and the extraction directory of the FMU at ``path``."""
-    digest = _digest(path)
+    digest = file_sha256(path)
     hit = _EXTRACTED.get(digest)
     if hit is None or not Path(hit.unzipdir).is_dir():
         md = read_model_description(str(path))
@@ -80,4 +81,4 @@ def release_slave(unzipdir: str, slave: Any) -> None:
     _IDLE.setdefault(unzipdir, []).append(slave)
 
 
-__all__ = ["Extracted", "extracted", "idle_slave", "release_slave"]
+__all__ = ["Extracted", "extracted", "file_sha256", "idle_slave", "release_slave"]

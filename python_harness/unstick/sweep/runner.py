@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import importlib.util
+import itertools
 import logging
 import os
 import tempfile
@@ -25,17 +26,18 @@ from unstick import signals
 from unstick.backends import check_available
 from unstick.backends.base import parse_transport
 from unstick.errors import UserError, quote, shorten
+from unstick.fmi.cache import file_sha256
 from unstick.sweep.engine import CEngine, resolve_engine
 from unstick.sweep.jobs import ChunkJob, ChunkResult, SweepStats
 from unstick.sweep.outcome import OUTCOME_COLUMNS, RunWorker, run_outcome
 from unstick.sweep.parse import load_sweep, sweep_from_dict
 from unstick.sweep.scheduler import probe
-from unstick.sweep.spec import SweepSpec
-from unstick.sweep.store import ChunkStore, MemoryStore
+from unstick.sweep.spec import MAX_CHUNK, SweepSpec
+from unstick.sweep.store import ChunkStore, MemoryStore, chunk_file, chunk_proof
 
 if TYPE_CHECKING:
     import pandas as pd
-    from distributed import Client
+    from distributed import Client, LocalCluster
 
 __all__ = [
     "MAX_WORKERS_PER_CORE",
@@ -44,6 +46,7 @@ __all__ = [
     "connect",
     "max_workers",
     "run_chunk",
+    "run_chunks",
     "run_sweep",
     "scheduler_address",
 ]
@@ -58,46 +61,80 @@ Progress = Callable[[int, int], None]
 _LOCAL = threading.local()
 
 
-def _run_worker(fmi: int, transport: str, fmu: str | None) -> RunWorker:
-    """This thread's RunWorker for (fmi, transport, fmu), made once and reused by every
-    chunk."""
-    cache: dict[tuple[int, str, str | None], RunWorker] = _LOCAL.__dict__.setdefault("workers", {})
-    key = (fmi, transport, fmu)
+def _plant_fmu(job: ChunkJob) -> str | None:
+    """The job's plant FMU file (None: the installed one), checked to hold the bytes the sweep
+    was planned with: a file rebuilt at the same path since, or another file at that path on a
+    worker of a cluster, would run other runs under the same spec hash."""
+    if job.fmu is None:
+        return None
+    digest = file_sha256(Path(job.fmu))
+    if digest != job.fmu_sha256:
+        raise UserError(
+            f"plant FMU {quote(job.fmu, 120)} on worker {_worker_name()}: not the file the sweep "
+            f"was planned with (SHA-256 {digest[:12]}…, planned {str(job.fmu_sha256)[:12]}…)"
+        )
+    return job.fmu
+
+
+def _run_worker(fmi: int, transport: str, fmu: str | None, digest: str | None) -> RunWorker:
+    """This thread's RunWorker for (fmi, transport, the FMU file and its bytes), made once and
+    reused by every chunk."""
+    cache: dict[tuple[int, str, str | None, str | None], RunWorker] = _LOCAL.__dict__.setdefault(
+        "workers", {}
+    )
+    key = (fmi, transport, fmu, digest)
     if key not in cache:
         path = None if fmu is None else Path(fmu)
         cache[key] = RunWorker(fmi=fmi, transport=transport, fmu=path)
     return cache[key]
 
 
-def _c_engine(fmi: int, fmu: str | None) -> CEngine:
-    """This thread's C engine for (fmi, fmu), made once and reused by every chunk."""
-    cache: dict[tuple[int, str | None], CEngine] = _LOCAL.__dict__.setdefault("engines", {})
-    if (fmi, fmu) not in cache:
-        cache[fmi, fmu] = CEngine(fmi, fmu=None if fmu is None else Path(fmu))
-    return cache[fmi, fmu]
+def _c_engine(fmi: int, fmu: str | None, digest: str | None) -> CEngine:
+    """This thread's C engine for (fmi, the FMU file and its bytes), made once and reused by
+    every chunk."""
+    cache: dict[tuple[int, str | None, str | None], CEngine] = _LOCAL.__dict__.setdefault(
+        "engines", {}
+    )
+    key = (fmi, fmu, digest)
+    if key not in cache:
+        cache[key] = CEngine(fmi, fmu=None if fmu is None else Path(fmu))
+    return cache[key]
 
 
-def run_chunk(job: ChunkJob) -> ChunkResult:
-    """Run one chunk on this worker (the task Dask schedules), with the job's engine. Never
-    raises for a run: a run that raises anything is recorded as failed with its message."""
+def run_chunk(job: ChunkJob, worker: str | None = None) -> ChunkResult:
+    """Run one chunk on this worker with the job's engine, and make its Parquet file
+    (:func:`~unstick.sweep.store.chunk_file`). Never raises for a run: a run that raises
+    anything is recorded as failed with its message."""
     start = time.perf_counter()
+    reference_runs = 0
     if job.engine == "c":
-        engine = _c_engine(job.fmi, job.fmu)
+        engine = _c_engine(job.fmi, _plant_fmu(job), job.fmu_sha256)
         outcomes = engine.run_chunk(job.base, job.values)
-        return ChunkResult(
-            job.index,
-            outcomes,
-            time.perf_counter() - start,
-            _worker_name(),
-            engine.last_reference_runs,
-        )
-    worker = _run_worker(job.fmi, job.transport, job.fmu)
-    rows: dict[str, list[Any]] = {name: [] for name in OUTCOME_COLUMNS}
-    for i in range(len(job.runs)):
-        row = run_outcome(worker, job.base, {name: col[i] for name, col in job.values.items()})
-        for name in OUTCOME_COLUMNS:
-            rows[name].append(row.get(name))
-    return ChunkResult(job.index, dict(rows), time.perf_counter() - start, _worker_name())
+        reference_runs = engine.last_reference_runs
+    else:
+        run_worker = _run_worker(job.fmi, job.transport, _plant_fmu(job), job.fmu_sha256)
+        outcomes = {name: [] for name in OUTCOME_COLUMNS}
+        for i in range(len(job.runs)):
+            values = {name: col[i] for name, col in job.values.items()}
+            row = run_outcome(run_worker, job.base, values)
+            for name in OUTCOME_COLUMNS:
+                outcomes[name].append(row.get(name))
+    parquet = chunk_file(job, outcomes)
+    return ChunkResult(
+        job.index,
+        parquet,
+        len(job.runs),
+        time.perf_counter() - start,
+        _worker_name() if worker is None else worker,
+        reference_runs,
+    )
+
+
+def run_chunks(jobs: Sequence[ChunkJob]) -> list[ChunkResult]:
+    """Run chunks one after the other on this worker (the task Dask schedules:
+    :func:`chunks_per_task` of them)."""
+    worker = _worker_name()
+    return [run_chunk(job, worker) for job in jobs]
 
 
 def _worker_name() -> str:
@@ -150,7 +187,8 @@ def connect(scheduler: str | None = None, workers: int | None = None) -> Iterato
     """A Dask client: of the cluster at ``scheduler`` (or ``$DASK_SCHEDULER_ADDRESS``), else of
     a new LocalCluster with ``workers`` single-threaded worker processes (default: one per
     core), closed at the end. UserError when the scheduler cannot be reached."""
-    from distributed import Client, LocalCluster
+    import dask
+    from distributed import Client
 
     address = scheduler_address(scheduler)
     check_workers(workers, address)
@@ -168,7 +206,43 @@ def connect(scheduler: str | None = None, workers: int | None = None) -> Iterato
         return
     n = workers if workers is not None else (os.cpu_count() or 1)
     dashboard = ":0" if importlib.util.find_spec("bokeh") is not None else None
-    cluster = LocalCluster(
+    with dask.config.set(LOCAL_CLUSTER_CONFIG):  # read as the servers start
+        cluster = _local_cluster(n, dashboard)
+    try:
+        # the results come from the workers themselves, not forwarded by the scheduler
+        with Client(cluster, direct_to_workers=True) as client:
+            yield client
+    finally:
+        with signals.held():  # cut short, it leaves its scratch directory to exit's cleanup
+            cluster.close()
+
+
+#: Dask's settings for the local cluster a sweep starts itself (an existing cluster keeps its
+#: own). The diagnostics that run on timers cost CPU on the sweep's own cores: the scheduler
+#: and both nannies live in the driver process, which with 2 workers on 2 cores takes its CPU
+#: from them. Measured on an idle LocalCluster of 2 workers (docs/performance.md, "Sweeps"):
+#: the driver 56 ms of CPU per second with Dask's defaults, 11 ms/s with these; the two workers
+#: 88 ms/s together, 8 ms/s.
+LOCAL_CLUSTER_CONFIG: dict[str, object] = {
+    # every server's event-loop tick, only timed to warn of a blocked loop (default 20 ms: 50
+    # callbacks a second on each of the scheduler, the nannies and the workers)
+    "distributed.admin.tick.interval": "1s",
+    # the CPU / memory / network / disk samples of each server, for the dashboard's graphs
+    # (default 500 ms)
+    "distributed.admin.system-monitor.interval": "5s",
+    # the nanny's check of its worker against the memory limit, and the worker's own (pause,
+    # spill): a sweep worker's memory is flat (default 100 ms)
+    "distributed.worker.memory.monitor-interval": "1s",
+    # the statistical profiler of each worker's thread, the dashboard's profile page: it
+    # samples the chunk being run every 10 ms
+    "distributed.worker.profile.enabled": False,
+}
+
+
+def _local_cluster(n: int, dashboard: str | None) -> LocalCluster:
+    from distributed import LocalCluster
+
+    return LocalCluster(
         n_workers=n,
         threads_per_worker=1,
         processes=True,
@@ -181,12 +255,6 @@ def connect(scheduler: str | None = None, workers: int | None = None) -> Iterato
         # the workers' temporary files (extracted FMUs) go where this process puts its own
         env={"TMPDIR": tempfile.gettempdir()},
     )
-    try:
-        with Client(cluster) as client:
-            yield client
-    finally:
-        with signals.held():  # cut short, it leaves its scratch directory to exit's cleanup
-            cluster.close()
 
 
 def dashboard_link(client: Client) -> str | None:
@@ -223,8 +291,10 @@ def resolve(spec: SweepSpec | str | Path | Mapping[str, Any]) -> SweepSpec:
 
 
 def _jobs(spec: SweepSpec, pending: Sequence[int], engine: str) -> Iterator[ChunkJob]:
-    """The chunk jobs, made as they are submitted (each carries its slice of the run table)."""
+    """The chunk jobs, made as they are submitted (each carries its slice of the run table and
+    the proof its file will carry)."""
     columns = spec.columns()
+    spec_hash = spec.spec_hash()
     for index in pending:
         start, stop = spec.chunk_bounds(index)
         yield ChunkJob(
@@ -233,15 +303,41 @@ def _jobs(spec: SweepSpec, pending: Sequence[int], engine: str) -> Iterator[Chun
             transport=spec.transport,
             fmi=spec.fmi,
             fmu=spec.fmu,
+            fmu_sha256=spec.fmu_sha256,
             runs=range(start, stop),
             values={name: col[start:stop] for name, col in columns.items()},
             engine=engine,
+            seed=spec.seed,
+            proof=chunk_proof(spec, spec_hash, index),
         )
 
 
-#: Chunks in flight per worker: enough that no worker waits for the driver, few enough that the
+#: Tasks in flight per worker: enough that no worker waits for the driver, few enough that the
 #: driver and the scheduler hold a bounded part of the run table.
 IN_FLIGHT_PER_WORKER = 3
+
+#: The most runs one task gets, per engine, in whole chunks (:func:`chunks_per_task`). Dask
+#: costs the driver's process (client and scheduler) some 5-7 ms of CPU per task on this
+#: machine (docs/performance.md, "Sweeps"), a C-engine chunk of 4 096 runs takes a worker
+#: some 0.18 s: two chunks a task halve that cost (to 1 %), and keep the progress bar's
+#: steps (a task's runs arrive together) at 8 192 runs, some 0.2 s of a 2-worker sweep. A
+#: Python-engine chunk is already seconds.
+TASK_RUNS: dict[str, int] = {"c": 2 * MAX_CHUNK, "python": MAX_CHUNK // 2}
+
+
+def chunks_per_task(engine: str, runs_per_chunk: int, remaining: int, workers: int) -> int:
+    """How many of the ``remaining`` chunks the next task gets: as many as make
+    :data:`TASK_RUNS` of ``engine``, but no more than a ``2 * workers``-th of the remaining
+    chunks (guided self-scheduling), so that the tasks shrink towards the end of the sweep and
+    the last ones are single chunks: no worker waits long for another one's last task."""
+    most = max(1, TASK_RUNS.get(engine, 1) // max(1, runs_per_chunk))
+    return max(1, min(most, remaining // (2 * max(1, workers))))
+
+
+def _chunk_names(jobs: Sequence[ChunkJob]) -> str:
+    if len(jobs) == 1:
+        return f"chunk {jobs[0].index}"
+    return f"chunks {', '.join(str(j.index) for j in jobs)}"
 
 
 def execute(
@@ -253,9 +349,10 @@ def execute(
     done_runs: int = 0,
     engine: str = "python",
 ) -> SweepStats:
-    """Submit the ``pending`` chunks of ``spec`` to ``client`` -- a bounded number in flight,
-    the next one as each finishes -- and hand each result to ``on_chunk`` as it finishes.
-    UserError when Dask gives a chunk up (its workers kept dying) or a worker cannot run it."""
+    """Submit the ``pending`` chunks of ``spec`` to ``client`` in tasks of
+    :func:`chunks_per_task` chunks -- a bounded number of tasks in flight, the next one as each
+    finishes -- and hand each chunk's result to ``on_chunk`` as its task finishes. UserError
+    when Dask gives a task up (its workers kept dying) or a worker cannot run it."""
     from distributed import as_completed
 
     stats = SweepStats(workers=_n_workers(client), engine=engine)
@@ -263,14 +360,19 @@ def execute(
     start = time.perf_counter()
     prefix = f"unstick-sweep-{spec.spec_hash()[:12]}"
     jobs = _jobs(spec, pending, engine)
-    live: set[Any] = set()
+    remaining = len(pending)
+    live: dict[Any, list[ChunkJob]] = {}
     queue = as_completed()
 
     def submit_next() -> None:
-        job = next(jobs, None)
-        if job is not None:
-            future = client.submit(run_chunk, job, key=f"{prefix}-{job.index}", pure=False)
-            live.add(future)
+        nonlocal remaining
+        k = chunks_per_task(engine, spec.runs_per_chunk, remaining, stats.workers)
+        batch = list(itertools.islice(jobs, k))
+        if batch:
+            remaining -= len(batch)
+            key = f"{prefix}-{batch[0].index}"
+            future = client.submit(run_chunks, batch, key=key, pure=False)
+            live[future] = batch
             queue.add(future)
 
     for _ in range(max(2, IN_FLIGHT_PER_WORKER * stats.workers)):
@@ -279,27 +381,28 @@ def execute(
         progress(done_runs, total)
     try:
         for future in queue:
-            live.discard(future)
+            batch = live.pop(future)
             try:
-                result: ChunkResult = future.result()
+                results: list[ChunkResult] = future.result()
             except Exception as exc:
                 raise UserError(
-                    f"sweep chunk {future.key.rsplit('-', 1)[-1]} failed on the cluster: "
+                    f"sweep {_chunk_names(batch)} failed on the cluster: "
                     f"{type(exc).__name__}: {shorten(str(exc), 200)}"
                 ) from None
             future.release()
             submit_next()
-            on_chunk(result)
-            n = len(result.outcomes["error"])
-            stats.runs_executed += n
-            stats.chunks_executed += 1
-            stats.compute_s += result.compute_s
-            stats.reference_runs += result.reference_runs
-            per = stats.chunks_per_worker
-            per[result.worker] = per.get(result.worker, 0) + 1
-            done_runs += n
-            if progress is not None:
-                progress(done_runs, total)
+            for result in results:
+                on_chunk(result)
+                n = result.runs
+                stats.runs_executed += n
+                stats.chunks_executed += 1
+                stats.compute_s += result.compute_s
+                stats.reference_runs += result.reference_runs
+                per = stats.chunks_per_worker
+                per[result.worker] = per.get(result.worker, 0) + 1
+                done_runs += n
+                if progress is not None:
+                    progress(done_runs, total)
     finally:
         for f in live:
             f.cancel()

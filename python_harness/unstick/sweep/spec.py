@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from unstick.fmi.cache import file_sha256
 from unstick.scenario import Scenario, Value
 
 __all__ = [
@@ -156,6 +157,12 @@ class SweepSpec:
         return self._hash
 
     @functools.cached_property
+    def fmu_sha256(self) -> str | None:
+        """SHA-256 of the plant FMU file's bytes as the sweep was planned (None: the installed
+        FMU): the spec hash holds it, and every worker checks its copy against it."""
+        return None if self.fmu is None else file_sha256(Path(self.fmu))
+
+    @functools.cached_property
     def _hash(self) -> str:
         h = hashlib.sha256()
         doc: dict[str, object] = {
@@ -171,7 +178,7 @@ class SweepSpec:
             "chunk_size": self.runs_per_chunk,
         }
         if self.fmu is not None:  # the FMU's bytes decide the runs (the installed one's: no key)
-            doc["fmu_sha256"] = hashlib.sha256(Path(self.fmu).read_bytes()).hexdigest()
+            doc["fmu_sha256"] = self.fmu_sha256
         h.update(json.dumps(doc, sort_keys=True, default=repr).encode())
         for name, col in self.columns().items():
             h.update(name.encode() + b"\0" + str(col.dtype).encode() + b"\0")
