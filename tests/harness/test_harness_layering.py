@@ -415,12 +415,11 @@ _IDENT = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)(\(.*\))?")
 
 def stale_names(table: dict[str, str], root: Path = SRC) -> list[str]:
     """Backticked Python names of the module table's job descriptions that their module's
-    source (a package's: all its files) does not contain as a word."""
+    own source (a package's face: its ``__init__.py``, which imports what it shows) does not
+    contain as a word."""
     stale = []
     for rel, job in table.items():
-        path = root / rel
-        files = sorted(path.parent.glob("*.py")) if path.name == "__init__.py" else [path]
-        text = "".join(f.read_text(encoding="utf-8") for f in files)
+        text = (root / rel).read_text(encoding="utf-8")
         for cell_name in _names(job):
             match = _IDENT.fullmatch(cell_name)
             if match and not re.search(rf"\b{re.escape(match.group(1))}\b", text):
