@@ -20,7 +20,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "c_controller" / "p
 import cffi_core
 
 _ERRORS = ("OK", "ERR_NULL", "ERR_ARG", "ERR_LIBRARY", "ERR_INSTANTIATE", "ERR_FMU", "ERR_TIME")
-_ERRORS += ("ERR_CLOSED", "ERR_EARLY_RETURN", "ZERO_PROGRESS_LIMIT")
+_ERRORS += ("ERR_CLOSED", "ERR_EARLY_RETURN", "ZERO_PROGRESS_LIMIT", "ERR_EVENT")
+_ERRORS += ("EVENT_ITERATION_LIMIT",)
 
 MASTER = """
 typedef enum { UNSTICK_MASTER_SAMPLED = 0, UNSTICK_MASTER_EVENTS = 1 } unstick_master_loop_t;

@@ -12,6 +12,9 @@
  *                 t < t_e < t_n, or t_e = t with eventHandlingNeeded at most
  *                 UNSTICK_MASTER_ZERO_PROGRESS_LIMIT times in a row; anything else fails the run
  *                 with UNSTICK_MASTER_ERR_EARLY_RETURN before the outputs are read.
+ *                 The plant's other event outputs follow the event rule in fmu_plant.c
+ *                 (plant_step: the event iteration, an event at a full step's end, refused
+ *                 terminateSimulation and time events: UNSTICK_MASTER_ERR_EVENT).
  *
  * Times are t_n = n*h, never accumulated. The controller's clock is round(t * 1e6) modulo 2^32
  * (microseconds, half to even, as Python's round). Doubles are compared exactly, as the
@@ -162,19 +165,6 @@ static int exchange(sil_t *S, tally_t *T, const double t, const double x, const 
 
 /* ---- the early-return rule (docs/spec.md §7; unstick.cosim.parts.refuse_early_return) ------- */
 
-/* A time in a message: %.17g (it reads back exactly), nan / inf / -inf spelled out (printf's own
- * spelling of them differs between C runtimes); the harness writes the same text. */
-static const char *time_text(char *buf, const size_t n, const double v)
-{
-    if (!(v >= -DBL_MAX))
-        (void)snprintf(buf, n, "%s", (v < 0.0) ? "-inf" : "nan");
-    else if (!(v <= DBL_MAX))
-        (void)snprintf(buf, n, "inf");
-    else
-        (void)snprintf(buf, n, "%.17g", v);
-    return buf;
-}
-
 /* The early return from t towards t_n at last (lastSuccessfulTime; event: eventHandlingNeeded)
  * after *zero accepted early returns in a row at t: inside (t, t_n) it resets *zero, at t itself
  * with event it counts one more while *zero < UNSTICK_MASTER_ZERO_PROGRESS_LIMIT; anything else is
@@ -184,7 +174,7 @@ static int early_return(unstick_master_t *m, const double t, const double t_n, c
                         const int event, int *zero)
 {
     char a[32], b[32], c[32], why[128];
-    const char *name = m->library_path, *p, *dot;
+    const char *name;
     int len;
     if (t < last && last < t_n) {
         *zero = 0;
@@ -207,16 +197,12 @@ static int early_return(unstick_master_t *m, const double t, const double t_n, c
     else
         (void)snprintf(why, sizeof why, "at or beyond the step's end: an early return ends "
                                         "before it");
-    for (p = name; *p != '\0'; ++p)
-        if (*p == '/' || *p == '\\')
-            name = p + 1;
-    dot = strrchr(name, '.');
-    len = (int)((dot != NULL) ? (size_t)(dot - name) : strlen(name));
+    name = master_fmu_name(m, &len);
     return master_say(m, UNSTICK_MASTER_ERR_EARLY_RETURN,
                       "fmi3DoStep of %.*s from t=%s towards %s returned early with "
                       "lastSuccessfulTime=%s: %s (the early-return rule of docs/spec.md)",
-                      len, name, time_text(a, sizeof a, t), time_text(b, sizeof b, t_n),
-                      time_text(c, sizeof c, last), why);
+                      len, name, master_time_text(a, sizeof a, t),
+                      master_time_text(b, sizeof b, t_n), master_time_text(c, sizeof c, last), why);
 }
 
 /* ---- the loops ----------------------------------------------------------------------------- */

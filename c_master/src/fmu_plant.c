@@ -16,6 +16,7 @@
 #else
 #include <dlfcn.h>
 #endif
+#include <float.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -33,6 +34,28 @@ int master_say(unstick_master_t *m, int code, const char *fmt, ...)
         m->message[0] = '\0';
     va_end(ap);
     return code;
+}
+
+const char *master_time_text(char *buf, const size_t n, const double v)
+{
+    if (!(v >= -DBL_MAX))
+        (void)snprintf(buf, n, "%s", (v < 0.0) ? "-inf" : "nan");
+    else if (!(v <= DBL_MAX))
+        (void)snprintf(buf, n, "inf");
+    else
+        (void)snprintf(buf, n, "%.17g", v);
+    return buf;
+}
+
+const char *master_fmu_name(const unstick_master_t *m, int *len)
+{
+    const char *name = m->library_path, *p, *dot;
+    for (p = name; *p != '\0'; ++p)
+        if (*p == '/' || *p == '\\')
+            name = p + 1;
+    dot = strrchr(name, '.');
+    *len = (int)((dot != NULL) ? (size_t)(dot - name) : strlen(name));
+    return name;
 }
 
 static const char *status_name(int version, int status)
@@ -332,6 +355,57 @@ int plant_start(unstick_master_t *m, size_t n, const uint32_t *vrs, const double
     return UNSTICK_MASTER_OK;
 }
 
+/* The event rule's refusal (docs/spec.md §7) of output, returned by call at / from t (when):
+ * the harness's text (unstick.fmi.fmi3.event_rule) word for word. */
+static int event_rule(unstick_master_t *m, const char *call, const char *when, const double t,
+                      const char *output, const char *why)
+{
+    char a[32];
+    int len;
+    const char *name = master_fmu_name(m, &len);
+    return master_say(m, UNSTICK_MASTER_ERR_EVENT,
+                      "%s of %.*s %s t=%s returned %s: %s (the event rule of docs/spec.md)", call,
+                      len, name, when, master_time_text(a, sizeof a, t), output, why);
+}
+
+/* Event Mode at t left by the event rule: fmi3UpdateDiscreteStates until discreteStatesNeedUpdate
+ * is false (at most UNSTICK_MASTER_EVENT_ITERATION_LIMIT calls), terminateSimulation and
+ * nextEventTimeDefined refused; then fmi3EnterStepMode. */
+static int leave_event_mode(unstick_master_t *m, const double t)
+{
+    void *const inst = m->instance;
+    static const char update[] = "fmi3UpdateDiscreteStates";
+    int k;
+    for (k = 0; k < UNSTICK_MASTER_EVENT_ITERATION_LIMIT; ++k) {
+        fmi3Boolean again = fmi3False, terminate = fmi3False, nominals = fmi3False;
+        fmi3Boolean values = fmi3False;
+        fmi3Boolean timed = fmi3False;
+        fmi3Float64 next = 0.0;
+        CALL(update, m->f3.UpdateDiscreteStates(inst, &again, &terminate, &nominals, &values,
+                                                &timed, &next));
+        if (terminate)
+            return event_rule(m, update, "at", t, "terminateSimulation=true",
+                              "a run has no early end");
+        if (timed) {
+            char b[32], output[96];
+            (void)snprintf(output, sizeof output, "nextEventTimeDefined=true (nextEventTime=%s)",
+                           master_time_text(b, sizeof b, next));
+            return event_rule(m, update, "at", t, output, "the loop schedules no time events");
+        }
+        if (!again) {
+            CALL("fmi3EnterStepMode", m->f3.EnterStepMode(inst));
+            m->event_mode = 0;
+            return UNSTICK_MASTER_OK;
+        }
+    }
+    {
+        char output[96];
+        (void)snprintf(output, sizeof output, "discreteStatesNeedUpdate=true %d times in a row",
+                       UNSTICK_MASTER_EVENT_ITERATION_LIMIT);
+        return event_rule(m, update, "at", t, output, "an event iteration that does not settle");
+    }
+}
+
 /* ---- the hot path -------------------------------------------------------------------------- */
 
 int plant_step(unstick_master_t *m, double t, double h, int *early, int *event,
@@ -349,18 +423,15 @@ int plant_step(unstick_master_t *m, double t, double h, int *early, int *event,
         fmi3Boolean handling = fmi3False, terminate = fmi3False, returned = fmi3False;
         fmi3Float64 last = t;
         if (m->event_mode) {
-            fmi3Boolean a, b, c, d, e;
-            fmi3Float64 f;
-            CALL("fmi3UpdateDiscreteStates", m->f3.UpdateDiscreteStates(inst, &a, &b, &c, &d, &e,
-                                                                        &f));
-            CALL("fmi3EnterStepMode", m->f3.EnterStepMode(inst));
-            m->event_mode = 0;
+            const int rc = leave_event_mode(m, t);
+            if (rc != UNSTICK_MASTER_OK)
+                return rc;
         }
         CALL("fmi3DoStep",
              m->f3.DoStep(inst, t, h, fmi3True, &handling, &terminate, &returned, &last));
         if (terminate)
-            return master_say(m, UNSTICK_MASTER_ERR_FMU,
-                              "fmi3DoStep at t=%.17g: the FMU asked to terminate", t);
+            return event_rule(m, "fmi3DoStep", "from", t, "terminateSimulation=true",
+                              "a run has no early end");
         if (returned) {
             *early = 1;
             *event = (handling != fmi3False);
@@ -372,6 +443,11 @@ int plant_step(unstick_master_t *m, double t, double h, int *early, int *event,
         } else {
             *early = 0;
             *t_reached = t + h;
+            if (handling && m->loop == UNSTICK_MASTER_EVENTS) {
+                /* an event at the step's end: Event Mode at t + h, as after an early return */
+                CALL("fmi3EnterEventMode", m->f3.EnterEventMode(inst));
+                m->event_mode = 1;
+            }
         }
     }
     return UNSTICK_MASTER_OK;

@@ -63,8 +63,8 @@ extern "C" {
 #define UNSTICK_MASTER_ERR_LIBRARY (-98)
 /** fmiXInstantiate returned NULL. */
 #define UNSTICK_MASTER_ERR_INSTANTIATE (-99)
-/** An FMI call returned a status above Warning (Discard, Error, Fatal), or FMI 3.0's doStep asked
- *  to terminate: the run failed; unstick_master_message() has the call and the FMU's log line. */
+/** An FMI call returned a status above Warning (Discard, Error, Fatal): the run failed;
+ *  unstick_master_message() has the call and the FMU's log line. */
 #define UNSTICK_MASTER_ERR_FMU (-100)
 /** A controller time stamp t*1e6 that is not finite (t beyond about 1.8e302 s). */
 #define UNSTICK_MASTER_ERR_TIME (-101)
@@ -81,6 +81,17 @@ extern "C" {
  *  eventHandlingNeeded: an event at the communication point) that the event-driven loop accepts;
  *  the next one at the same t is refused (UNSTICK_MASTER_ERR_EARLY_RETURN). */
 #define UNSTICK_MASTER_ZERO_PROGRESS_LIMIT 1
+
+/** The master refused an FMI 3.0 output (docs/spec.md §7, "The event rule"): terminateSimulation
+ *  from fmi3DoStep or fmi3UpdateDiscreteStates (a run has no early end), nextEventTimeDefined (the
+ *  loops schedule no time events), or discreteStatesNeedUpdate still true after
+ *  UNSTICK_MASTER_EVENT_ITERATION_LIMIT calls in one Event Mode. The run failed;
+ *  unstick_master_message() names the call, the FMU, the time and the output. */
+#define UNSTICK_MASTER_ERR_EVENT (-104)
+
+/** Calls of fmi3UpdateDiscreteStates in one Event Mode until discreteStatesNeedUpdate is false;
+ *  an FMU still asking after this many is refused (UNSTICK_MASTER_ERR_EVENT). */
+#define UNSTICK_MASTER_EVENT_ITERATION_LIMIT 10
 
 /** The loops (docs/spec.md §7, "The loop rule"). */
 typedef enum {

@@ -17,6 +17,12 @@ t < lastSuccessfulTime < t_n, or at t itself with eventHandlingNeeded, once in a
 anything else stops the run with :class:`~unstick.cosim.parts.EarlyReturnRefused` before the
 outputs are read, so a misbehaving FMU can neither spin the loop nor run it backwards.
 
+The plant's other event outputs follow the event rule (docs/spec.md §7), in
+:class:`~unstick.fmi.fmi3.Fmi3Calls`: Event Mode is left by an event iteration of at most
+:data:`~unstick.fmi.fmi3.EVENT_ITERATION_LIMIT` updates, an eventHandlingNeeded at a full step's
+end enters Event Mode at t_n (its grid point is then offered there as any other), and
+terminateSimulation or a time event stop the run with :class:`~unstick.cosim.parts.EventRefused`.
+
 The cost of a run grows with the number of events, not with T/h: with h = 1 s a paper run takes
 a few dozen doSteps (docs/performance.md).
 """

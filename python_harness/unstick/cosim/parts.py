@@ -3,7 +3,8 @@ for answer n), :class:`SilenceWatch` (the silence rule: when a controller that s
 stops the run), :class:`StepObserver` (what the loops report: samples, impulses, answers),
 :func:`take_answer` (an answer with news, counted), and the plant's errors as one bounded line
 (:func:`plant_error_message`, :class:`PlantFailed`), and the early-return rule
-(:func:`refuse_early_return`, :class:`EarlyReturnRefused`)."""
+(:func:`refuse_early_return`, :class:`EarlyReturnRefused`), and the event rule's refusals as
+:class:`EventRefused`."""
 
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ from typing import Protocol
 
 from unstick.backends.base import Answer
 from unstick.errors import UserError, shorten
-from unstick.fmi.log import PlantError
+from unstick.fmi.log import PlantError, PlantRefused, time_text
 
 #: The silence rule (docs/spec.md §5), N: in lock-step, this many unanswered samples in a row
 #: stop the run. A live ECU answers every sample it accepts; the E2E window tolerates up to two
@@ -195,16 +196,6 @@ class EarlyReturnRefused(PlantFailed):
     afresh, as after any :class:`PlantFailed`)."""
 
 
-def time_text(value: float) -> str:
-    """A time in a message: 17 significant digits (it reads back exactly), ``nan``/``inf``/``-inf``
-    spelled out; the C master writes the same text (``%.17g``)."""
-    if math.isnan(value):
-        return "nan"
-    if math.isinf(value):
-        return "inf" if value > 0 else "-inf"
-    return format(value, ".17g")
-
-
 def refuse_early_return(fmu: str, t: float, t_n: float, last: float, event: bool, zero: int) -> int:
     """The early-return rule for an early return from ``t`` towards the grid point ``t_n`` at
     ``last`` that is *not* inside (t, t_n), after ``zero`` accepted early returns in a row at
@@ -233,12 +224,22 @@ def refuse_early_return(fmu: str, t: float, t_n: float, last: float, event: bool
     )
 
 
+class EventRefused(PlantFailed):
+    """An FMI 3.0 output the event rule refuses (docs/spec.md §7, "The event rule":
+    ``terminateSimulation``, ``nextEventTimeDefined``, an event iteration that does not settle
+    in :data:`~unstick.fmi.fmi3.EVENT_ITERATION_LIMIT` calls): one line naming the FMU, the time
+    and the output. The run stops there, as after an :class:`EarlyReturnRefused`."""
+
+
 @contextlib.contextmanager
 def plant_errors() -> Iterator[None]:
     """A failed FMI call of the plant inside the block becomes :class:`PlantFailed`, one
-    bounded line naming the call and the FMU's error."""
+    bounded line naming the call and the FMU's error; an output the event rule refuses
+    becomes :class:`EventRefused`."""
     try:
         yield
+    except PlantRefused as exc:
+        raise EventRefused(f"plant (FMU) error: {exc}") from None
     except PlantError as exc:
         raise PlantFailed(plant_error_message(exc)) from None
 
@@ -252,6 +253,7 @@ __all__ = [
     "ZERO_PROGRESS_LIMIT",
     "ControllerSilent",
     "EarlyReturnRefused",
+    "EventRefused",
     "Pacer",
     "PlantFailed",
     "Progress",

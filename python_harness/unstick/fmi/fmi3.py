@@ -11,7 +11,20 @@ import fmpy
 from fmpy.fmi3 import FMU3Slave
 
 from unstick.fmi.calls import P_BOOL, P_DOUBLE, FmiCalls, Sample
-from unstick.fmi.log import WARNING, PlantError, decode
+from unstick.fmi.log import WARNING, PlantError, PlantRefused, decode, time_text
+
+#: The event rule (docs/spec.md §7): calls of fmi3UpdateDiscreteStates in one Event Mode until
+#: discreteStatesNeedUpdate is false; an FMU still asking after this many is refused. The C
+#: master's UNSTICK_MASTER_EVENT_ITERATION_LIMIT is the same.
+EVENT_ITERATION_LIMIT = 10
+
+
+def event_rule(call: str, fmu: str, when: str, output: str, why: str) -> PlantRefused:
+    """The event rule's refusal of ``output`` returned by ``call`` of ``fmu`` ``when`` (``at
+    t=...`` or ``from t=...``): one line, the C master's text word for word."""
+    return PlantRefused(
+        f"{call} of {fmu} {when} returned {output}: {why} (the event rule of docs/spec.md)"
+    )
 
 
 def library_path(unzipdir: str, model_identifier: str, platform_tuple: str) -> str:
@@ -129,8 +142,40 @@ class Fmi3Calls(FmiCalls):
         super().reset()
         self.event_mode = False
 
-    def _leave_event_mode(self) -> None:
-        self.call("updateDiscreteStates", lambda f: f.updateDiscreteStates())
+    def _leave_event_mode(self, t: float) -> None:
+        """Event Mode at ``t`` left by the event rule (docs/spec.md §7): fmi3UpdateDiscreteStates
+        until discreteStatesNeedUpdate is false, at most EVENT_ITERATION_LIMIT times, refusing
+        terminateSimulation and nextEventTimeDefined; then fmi3EnterStepMode."""
+        for _ in range(EVENT_ITERATION_LIMIT):
+            again, terminate, _nominals, _values, timed, next_time = self.call(
+                "updateDiscreteStates", lambda f: f.updateDiscreteStates()
+            )
+            if terminate:
+                raise event_rule(
+                    "fmi3UpdateDiscreteStates",
+                    self.fmu.modelIdentifier,
+                    f"at t={time_text(t)}",
+                    "terminateSimulation=true",
+                    "a run has no early end",
+                )
+            if timed:
+                raise event_rule(
+                    "fmi3UpdateDiscreteStates",
+                    self.fmu.modelIdentifier,
+                    f"at t={time_text(t)}",
+                    f"nextEventTimeDefined=true (nextEventTime={time_text(next_time)})",
+                    "the loop schedules no time events",
+                )
+            if not again:
+                break
+        else:
+            raise event_rule(
+                "fmi3UpdateDiscreteStates",
+                self.fmu.modelIdentifier,
+                f"at t={time_text(t)}",
+                f"discreteStatesNeedUpdate=true {EVENT_ITERATION_LIMIT} times in a row",
+                "an event iteration that does not settle",
+            )
         self.call("enterStepMode", lambda f: f.enterStepMode())
         self.event_mode = False
 
@@ -141,11 +186,13 @@ class Fmi3Calls(FmiCalls):
         instance is then in Event Mode there until the next step): the FMU's lastSuccessfulTime
         as it gave it, with :attr:`event_needed` its eventHandlingNeeded (the loops judge them:
         docs/spec.md §7, "The early-return rule"). After a full step :attr:`time` is ``t + h``,
-        whatever lastSuccessfulTime says (FMI 3.0 lets it deviate)."""
+        whatever lastSuccessfulTime says (FMI 3.0 lets it deviate); with eventHandlingNeeded
+        the instance is then in Event Mode at ``t + h``, as after an early return (the event
+        rule). terminateSimulation is refused (:class:`~unstick.fmi.log.PlantRefused`)."""
         c = self._instance("doStep")
         t, h = float(t), float(h)
         if self.event_mode:
-            self._leave_event_mode()
+            self._leave_event_mode(t)
         pending = self.pending
         if pending:
             pending.clear()
@@ -154,7 +201,13 @@ class Fmi3Calls(FmiCalls):
         if status > WARNING:
             raise self._failed("doStep", "doStep", status)
         if terminate[0]:
-            raise PlantError(f"doStep at t={t!r}: the FMU asked to terminate", [])
+            raise event_rule(
+                "fmi3DoStep",
+                self.fmu.modelIdentifier,
+                f"from t={time_text(t)}",
+                "terminateSimulation=true",
+                "a run has no early end",
+            )
         if early[0]:
             self.time = self._step_last[0]
             self.event_needed = bool(event[0])
@@ -163,6 +216,9 @@ class Fmi3Calls(FmiCalls):
                 self.event_mode = True
             return True
         self.time = t + h
+        if event[0] and self.early_return:  # an event at the step's end: Event Mode at t + h
+            self.call("enterEventMode", lambda f: f.enterEventMode())
+            self.event_mode = True
         return False
 
     def sample(self) -> Sample:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 from unstick.errors import UnstickError
@@ -24,6 +25,25 @@ class PlantError(UnstickError, RuntimeError):
         detail = "; ".join(msg for _status, _cat, msg in log)
         super().__init__(f"{message}: {detail}" if detail else message)
         self.log = log
+
+
+class PlantRefused(PlantError):
+    """An FMI 3.0 output the masters refuse (docs/spec.md §7, "The event rule"): the FMU asked
+    for what the loop does not do (terminate early, a time event, an event iteration that does
+    not settle). The message is the whole line, naming the FMU, the time and the output."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__(message, [])
+
+
+def time_text(value: float) -> str:
+    """A time in a message: 17 significant digits (it reads back exactly), ``nan``/``inf``/``-inf``
+    spelled out; the C master writes the same text (``%.17g``)."""
+    if math.isnan(value):
+        return "nan"
+    if math.isinf(value):
+        return "inf" if value > 0 else "-inf"
+    return format(value, ".17g")
 
 
 def decode(status: int, category: bytes | None, message: bytes | None) -> LogLine:
