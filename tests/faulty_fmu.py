@@ -31,7 +31,25 @@ FAULTS: dict[str, int] = {
     "backwards": 5,  # ... lastSuccessfulTime = t - h
     "inf": 6,  # ... lastSuccessfulTime = +inf
     "event-at-start": 7,  # early return at t with eventHandlingNeeded once per point: accepted
+    # the event rule (FAULT_KIND 8-13 of faulty_step.c)
+    "no-settle": 8,  # fmi3UpdateDiscreteStates: discreteStatesNeedUpdate at every call
+    "settles-late": 9,  # ... at the first EVENT_ITERATION_LIMIT - 1 calls: accepted
+    "terminate": 10,  # fmi3DoStep: terminateSimulation
+    "terminate-in-update": 11,  # fmi3UpdateDiscreteStates: terminateSimulation
+    "time-event": 12,  # fmi3UpdateDiscreteStates: nextEventTimeDefined, nextEventTime = t + 1
+    "event-at-end": 13,  # a full return with eventHandlingNeeded: accepted
 }
+#: The functions of the plant that faulty_step.c wraps (renamed unstick_plant_<name>).
+WRAPPED = (
+    "fmi3DoStep",
+    "fmi3UpdateDiscreteStates",
+    "fmi3EnterEventMode",
+    "fmi3EnterStepMode",
+    "fmi3EnterInitializationMode",
+)
+#: The masters' bound on fmi3UpdateDiscreteStates calls in one Event Mode (docs/spec.md §7),
+#: as the spec states it: "settles-late" settles at the last call the rule allows.
+EVENT_ITERATION_LIMIT = 10
 MODEL_IDENTIFIER = "FaultyOscillator"
 SHIM = Path(__file__).resolve().parent / "fmu" / "faulty_step.c"
 FMI_HEADERS = Path(fmpy.__file__).parent / "c-code"
@@ -72,11 +90,13 @@ def build_faulty_fmu(fault: str, into: Path, start: float = 0.0) -> Path:
         obj = work / (Path(name).stem + ".o")
         _run([gcc, *flags, "-c", str(sources / name), "-o", str(obj)])
         symbols = subprocess.run([nm, str(obj)], capture_output=True, text=True, check=True)
-        if any(line.split()[-2:] == ["T", "fmi3DoStep"] for line in symbols.stdout.splitlines()):
-            _run([objcopy, "--redefine-sym", "fmi3DoStep=unstick_plant_fmi3DoStep", str(obj)])
+        defined = {line.split()[-1] for line in symbols.stdout.splitlines() if " T " in line}
+        for name in sorted(defined.intersection(WRAPPED)):
+            _run([objcopy, "--redefine-sym", f"{name}=unstick_plant_{name}", str(obj)])
         objects.append(str(obj))
     shim = work / "faulty_step.o"
     defines = [f"-DFAULT_KIND={FAULTS[fault]}", f"-DFAULT_FROM={start!r}"]
+    defines.append(f"-DFAULT_SETTLE={EVENT_ITERATION_LIMIT}")
     _run([gcc, *flags, "-Wall", "-Wextra", "-Werror", *defines, "-c", str(SHIM), "-o", str(shim)])
     library = work / f"{MODEL_IDENTIFIER}.so"
     sanitize = SANITIZE if os.environ.get("UNSTICK_EXPECT_SANITIZED") == "1" else []
@@ -93,7 +113,18 @@ def build_faulty_fmu(fault: str, into: Path, start: float = 0.0) -> Path:
 
 
 #: The faults the early-return rule refuses (all but the rule-abiding event at the step's start).
-REFUSED = [f for f in FAULTS if f != "event-at-start"]
+REFUSED = ["at-start", "spin", "beyond", "nan", "backwards", "inf"]
+#: The faults the event rule refuses, and the call and output its message names.
+EVENT_REFUSED = {
+    "no-settle": (
+        "fmi3UpdateDiscreteStates",
+        "at",
+        "discreteStatesNeedUpdate=true 10 times in a row",
+    ),
+    "terminate": ("fmi3DoStep", "from", "terminateSimulation=true"),
+    "terminate-in-update": ("fmi3UpdateDiscreteStates", "at", "terminateSimulation=true"),
+    "time-event": ("fmi3UpdateDiscreteStates", "at", "nextEventTimeDefined=true (nextEventTime="),
+}
 
 #: paper-spring (h = 0.01 s, from x = 2.5 slipping: x = 1 + 1.5 cos t) has no mode switch before
 #: it crosses x0 = 0 at t = arccos(-2/3) = 2.30 s, so with the fault from t = 2 the first faulty
@@ -138,14 +169,47 @@ def assert_names_the_fault(message: str, fault: str) -> None:
     assert "\n" not in message
 
 
+#: What the event rule's refusal names: the call, the FMU, the time, the output.
+EVENT_REFUSAL = re.compile(
+    r"(?P<call>fmi3\w+) of (?P<fmu>\w+) (?P<when>at|from) t=(?P<t>\S+) returned (?P<output>.+): "
+    r"[^:]+ \(the event rule of docs/spec\.md\)$"
+)
+#: paper-spring's first event from t = 2 s on: the reversal of x = 1 + 1.5 cos t at t = pi
+#: (v = -1.5 sin t = 0; an early return there, Event Mode at that time)
+REVERSAL = math.pi
+
+
+def assert_names_the_event_fault(message: str, fault: str) -> None:
+    """``message`` is the event rule's refusal of ``fault`` (a key of :data:`EVENT_REFUSED`): the
+    faulty FMU, the call and the output, at the first faulty time -- the doStep from t = 2 s
+    for terminateSimulation from fmi3DoStep, else the Event Mode at the reversal (t = pi)."""
+    m = EVENT_REFUSAL.search(message)
+    assert m is not None, message
+    call, when, output = EVENT_REFUSED[fault]
+    assert (m["fmu"], m["call"], m["when"]) == (MODEL_IDENTIFIER, call, when), message
+    assert m["output"].startswith(output), message
+    t = float(m["t"])
+    if fault == "terminate":
+        assert t == T, message
+    else:
+        assert abs(t - REVERSAL) < 1e-9, message
+    if fault == "time-event":
+        assert m["output"].endswith(")"), message
+        assert float(m["output"][len(output) : -1]) == t + 1.0, message
+    assert "\n" not in message
+
+
 __all__ = [
+    "EVENT_REFUSED",
     "FAULTS",
     "GRID_STEPS_BEFORE",
     "MODEL_IDENTIFIER",
     "REFUSED",
+    "REVERSAL",
     "SCENARIO",
     "T_N",
     "T",
+    "assert_names_the_event_fault",
     "assert_names_the_fault",
     "build_faulty_fmu",
     "faulty_last",

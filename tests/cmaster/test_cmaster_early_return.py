@@ -25,7 +25,15 @@ from typing import Any
 import numpy as np
 import pytest
 from cmaster_support import lib
-from faulty_fmu import GRID_STEPS_BEFORE, REFUSED, SCENARIO, assert_names_the_fault
+from faulty_fmu import (
+    EVENT_ITERATION_LIMIT,
+    EVENT_REFUSED,
+    GRID_STEPS_BEFORE,
+    REFUSED,
+    SCENARIO,
+    assert_names_the_event_fault,
+    assert_names_the_fault,
+)
 from unstick.cosim.cmaster import CMaster, MasterRuns
 from unstick.scenario import load_scenario
 from unstick.sweep.engine import CEngine
@@ -167,3 +175,44 @@ def _engines(fmu: Path, x_start: list[float]) -> tuple[list[Any], int, list[Any]
         ref = [run_outcome(worker, base, {"x_start": np.float64(x)}) for x in x_start]
     want = [{k: _key(t, row[k]) for k, t in OUTCOME_COLUMNS.items()} for row in ref]
     return got, redone, want
+
+
+# ---- the event rule (docs/spec.md §7): the outputs of fmi3DoStep and fmi3UpdateDiscreteStates
+
+
+@pytest.mark.parametrize("fault", list(EVENT_REFUSED))
+def test_the_c_master_refuses_what_the_event_rule_refuses_as_python_does(
+    faulty_fmu: FaultyFmu, in_child: Child, fault: str
+) -> None:
+    """terminateSimulation, nextEventTimeDefined and an event iteration that never settles fail
+    each C run with UNSTICK_MASTER_ERR_EVENT and the Python master's message word for word; the
+    sweep's C engine gives the reference's failed rows."""
+    fmu = faulty_fmu(fault)
+    rows, message = in_child(_c_rows, fmu, 2)
+    assert lib.UNSTICK_MASTER_ERR_EVENT == -104
+    assert rows["status"].tolist() == [lib.UNSTICK_MASTER_ERR_EVENT] * 2
+    assert_names_the_event_fault(message, fault)
+    if fault == "terminate":  # the 200 grid steps to t = 2 s; the refused one, as a failed call
+        assert rows["do_steps"].tolist() == [GRID_STEPS_BEFORE] * 2
+    with RunWorker(fmi=3, fmu=fmu) as worker:
+        python = worker.run(load_scenario(SCENARIO), {})
+    assert python["error"] == f"plant (FMU) error: {message}"
+    got, redone, want = in_child(_engines, fmu, [2.5, 3.0])
+    assert redone == 2 and got == want
+
+
+@pytest.mark.parametrize("fault", ["settles-late", "event-at-end"])
+def test_what_the_event_rule_handles_runs_in_c_as_the_installed_plant(
+    faulty_fmu: FaultyFmu, in_child: Child, fault: str
+) -> None:
+    """An event iteration that settles at the last call the rule allows, and an event at the end
+    of every full step: the FMU fails a master that skips them, and the C master's rows are the
+    installed FMU's bit for bit; both engines agree."""
+    assert lib.UNSTICK_MASTER_EVENT_ITERATION_LIMIT == EVENT_ITERATION_LIMIT == 10
+    fmu = faulty_fmu(fault, start=0.0)
+    rows, message = in_child(_c_rows, fmu)
+    legit, _ = in_child(_c_rows, None)
+    assert rows["status"][0] == 0, message
+    assert rows.tobytes() == legit.tobytes()
+    got, redone, want = in_child(_engines, fmu, [2.5, 3.0, 1.7])
+    assert redone == 0 and got == want

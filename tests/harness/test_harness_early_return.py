@@ -16,14 +16,17 @@ from pathlib import Path
 
 import pytest
 from faulty_fmu import (
+    EVENT_REFUSED,
     GRID_STEPS_BEFORE,
     REFUSED,
+    REVERSAL,
     SCENARIO,
     T,
+    assert_names_the_event_fault,
     assert_names_the_fault,
 )
 from unstick.backends.base import Answer
-from unstick.cosim.parts import EarlyReturnRefused, PlantFailed
+from unstick.cosim.parts import EarlyReturnRefused, EventRefused, PlantFailed
 from unstick.cosim.session import RunSession
 from unstick.errors import UnstickError, UserError
 from unstick.result import RunResult
@@ -140,4 +143,62 @@ def test_unstick_run_says_it_in_one_line_and_exits_2(
     assert len(lines) == 1 and lines[0].startswith("unstick: error: plant (FMU) error: "), lines
     assert "Traceback" not in proc.stderr
     assert_names_the_fault(lines[0], fault)
+    assert not out.exists() or not any(out.iterdir())  # nothing committed
+
+
+# ---- the event rule (docs/spec.md §7): the outputs of fmi3DoStep and fmi3UpdateDiscreteStates
+
+
+@pytest.mark.parametrize("fault", list(EVENT_REFUSED))
+def test_the_api_refuses_what_the_event_rule_refuses(faulty_fmu: FaultyFmu, fault: str) -> None:
+    """terminateSimulation (from fmi3DoStep or fmi3UpdateDiscreteStates), nextEventTimeDefined and
+    an event iteration that never settles stop the run with EventRefused naming the FMU, the
+    call, the time and the output, right where the FMU said it: after the grid point t = 2 s
+    (the doStep from it), or at the Event Mode of the reversal at t = pi (recorded, then left)."""
+    session = RunSession(load_scenario(SCENARIO), "sil", fmi=3, fmu=faulty_fmu(fault))
+    watch = SpinWatch(session.scenario.step)
+    backend = session.open_backend()
+    try:
+        with pytest.raises(EventRefused) as info, session.open_plant() as plant:
+            session.drive(plant, backend, watch)
+    finally:
+        backend.close()
+    exc = info.value
+    assert isinstance(exc, PlantFailed) and isinstance(exc, UnstickError)
+    assert str(exc).startswith("plant (FMU) error: ")
+    assert_names_the_event_fault(str(exc), fault)
+    last = watch.times[-1]
+    if fault == "terminate":
+        assert last == T
+    else:  # the reversal's event point, off the grid, and no point after it
+        assert abs(last - REVERSAL) < 1e-9 and watch.times[-2] < last
+
+
+@pytest.mark.parametrize("fault", ["settles-late", "event-at-end"])
+def test_what_the_event_rule_handles_leaves_the_run_as_it_is(
+    faulty_fmu: FaultyFmu, fault: str
+) -> None:
+    """An event iteration that settles at the last call the rule allows (every Event Mode), and
+    an event at the end of every full step (Event Mode entered there): the FMU refuses a master
+    that skips them (fmi3EnterStepMode before it settles, fmi3DoStep without fmi3EnterEventMode
+    are fmi3Error), and the plant's trajectory and doSteps are the installed FMU's."""
+    sc = load_scenario(SCENARIO)
+    result = run_scenario(sc, "sil", fmi=3, fmu=faulty_fmu(fault, start=0.0))
+    legit = run_scenario(sc, "sil", fmi=3)
+    assert _trajectory(result) == _trajectory(legit)
+    assert result.do_steps == legit.do_steps
+    assert legit.converged and legit.impulse_times
+
+
+@pytest.mark.parametrize("fault", ["no-settle", "terminate"])
+def test_unstick_run_says_an_event_refusal_in_one_line_and_exits_2(
+    faulty_fmu: FaultyFmu, fault: str, tmp_path: Path
+) -> None:
+    out = tmp_path / "out"
+    fmu = faulty_fmu(fault)
+    proc = _cli("run", SCENARIO, "--fmi", "3", "--fmu", str(fmu), "--out", str(out), "--no-plot")
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("unstick: error: plant (FMU) error: "), lines
+    assert_names_the_event_fault(lines[0], fault)
     assert not out.exists() or not any(out.iterdir())  # nothing committed
