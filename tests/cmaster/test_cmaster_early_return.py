@@ -3,7 +3,8 @@ FMI 3.0 plant that returns early at its step's start without an event, spins the
 lastSuccessfulTime beyond the step, NaN, inf or before the step fails that run with
 UNSTICK_MASTER_ERR_EARLY_RETURN at the first faulty doStep, with the Python master's message;
 the sweep's C engine then gives the reference's failed row, and a rule-abiding event at a step's
-start (eventHandlingNeeded, once) runs in C with the reference's row, bit for bit. The FMU is the
+start (eventHandlingNeeded, once) runs in C with the reference's row, bit for bit; the event rule
+likewise (UNSTICK_MASTER_ERR_EVENT). The FMU is the
 plant's own sources with a fault-injecting fmi3DoStep (tests/faulty_fmu.py); this file runs
 under ASan + UBSan too (c_controller/tools/run-sanitized-tests).
 

@@ -4,8 +4,10 @@ spins there, or reports a time beyond the step, NaN, inf or before the step is r
 step -- in the API with :class:`EarlyReturnRefused` (an UnstickError) naming the FMU, the step and
 the value, in ``unstick run`` with one line and exit 2 and no file -- and nothing spins or runs
 backwards on the way. The rule-abiding event at a step's start (eventHandlingNeeded, once) is
-accepted. The FMU is the plant's own sources with a fault-injecting fmi3DoStep
-(tests/faulty_fmu.py)."""
+accepted. So is the event rule: terminateSimulation, a time event and an event iteration that
+never settles are refused (:class:`EventRefused`), an iteration that settles late and an event at
+a full step's end are handled. The FMU is the plant's own sources with fault-injecting FMI
+functions (tests/faulty_fmu.py)."""
 
 from __future__ import annotations
 
@@ -65,6 +67,23 @@ class SpinWatch:
         pass
 
 
+def _refused(fmu: Path, kind: type[PlantFailed]) -> tuple[PlantFailed, SpinWatch]:
+    """paper-spring on ``fmu`` through the API until it raises ``kind`` (checked to be a
+    PlantFailed, an UnstickError, one line with the plant's prefix), and the points it saw."""
+    session = RunSession(load_scenario(SCENARIO), "sil", fmi=3, fmu=fmu)
+    watch = SpinWatch(session.scenario.step)
+    backend = session.open_backend()
+    try:
+        with pytest.raises(kind) as info, session.open_plant() as plant:
+            session.drive(plant, backend, watch)
+    finally:
+        backend.close()
+    exc = info.value
+    assert isinstance(exc, PlantFailed) and isinstance(exc, UnstickError)
+    assert str(exc).startswith("plant (FMU) error: ")
+    return exc, watch
+
+
 @pytest.mark.parametrize("fault", REFUSED)
 def test_the_api_refuses_it_at_the_faulty_step_and_nothing_spins(
     faulty_fmu: FaultyFmu, fault: str
@@ -72,20 +91,10 @@ def test_the_api_refuses_it_at_the_faulty_step_and_nothing_spins(
     """The run stops at the first faulty doStep with EarlyReturnRefused naming the FMU, the step
     and the value: its points are the grid points up to t = 2 s and, for the spin, the one
     accepted event at t = 2 s (eventHandlingNeeded, once), nothing after."""
-    session = RunSession(load_scenario(SCENARIO), "sil", fmi=3, fmu=faulty_fmu(fault))
-    h = session.scenario.step
-    watch = SpinWatch(h)
-    backend = session.open_backend()
-    try:
-        with pytest.raises(EarlyReturnRefused) as info, session.open_plant() as plant:
-            session.drive(plant, backend, watch)
-    finally:
-        backend.close()
-    exc = info.value
-    assert isinstance(exc, PlantFailed) and isinstance(exc, UserError)
-    assert isinstance(exc, UnstickError)
-    assert str(exc).startswith("plant (FMU) error: ")
+    exc, watch = _refused(faulty_fmu(fault), EarlyReturnRefused)
+    assert isinstance(exc, UserError)
     assert_names_the_fault(str(exc), fault)
+    h = load_scenario(SCENARIO).step
     grid = [n * h for n in range(GRID_STEPS_BEFORE + 1)]
     assert watch.times == grid + ([T] if fault == "spin" else [])
 
@@ -131,7 +140,7 @@ def _cli(*args: str) -> subprocess.CompletedProcess[str]:
     )
 
 
-@pytest.mark.parametrize("fault", ["at-start", "spin", "beyond", "nan"])
+@pytest.mark.parametrize("fault", ["at-start", "spin", "beyond", "nan", "no-settle", "terminate"])
 def test_unstick_run_says_it_in_one_line_and_exits_2(
     faulty_fmu: FaultyFmu, fault: str, tmp_path: Path
 ) -> None:
@@ -142,7 +151,10 @@ def test_unstick_run_says_it_in_one_line_and_exits_2(
     lines = proc.stderr.splitlines()
     assert len(lines) == 1 and lines[0].startswith("unstick: error: plant (FMU) error: "), lines
     assert "Traceback" not in proc.stderr
-    assert_names_the_fault(lines[0], fault)
+    if fault in EVENT_REFUSED:  # the event rule's refusal
+        assert_names_the_event_fault(lines[0], fault)
+    else:
+        assert_names_the_fault(lines[0], fault)
     assert not out.exists() or not any(out.iterdir())  # nothing committed
 
 
@@ -155,17 +167,7 @@ def test_the_api_refuses_what_the_event_rule_refuses(faulty_fmu: FaultyFmu, faul
     an event iteration that never settles stop the run with EventRefused naming the FMU, the
     call, the time and the output, right where the FMU said it: after the grid point t = 2 s
     (the doStep from it), or at the Event Mode of the reversal at t = pi (recorded, then left)."""
-    session = RunSession(load_scenario(SCENARIO), "sil", fmi=3, fmu=faulty_fmu(fault))
-    watch = SpinWatch(session.scenario.step)
-    backend = session.open_backend()
-    try:
-        with pytest.raises(EventRefused) as info, session.open_plant() as plant:
-            session.drive(plant, backend, watch)
-    finally:
-        backend.close()
-    exc = info.value
-    assert isinstance(exc, PlantFailed) and isinstance(exc, UnstickError)
-    assert str(exc).startswith("plant (FMU) error: ")
+    exc, watch = _refused(faulty_fmu(fault), EventRefused)
     assert_names_the_event_fault(str(exc), fault)
     last = watch.times[-1]
     if fault == "terminate":
@@ -188,17 +190,3 @@ def test_what_the_event_rule_handles_leaves_the_run_as_it_is(
     assert _trajectory(result) == _trajectory(legit)
     assert result.do_steps == legit.do_steps
     assert legit.converged and legit.impulse_times
-
-
-@pytest.mark.parametrize("fault", ["no-settle", "terminate"])
-def test_unstick_run_says_an_event_refusal_in_one_line_and_exits_2(
-    faulty_fmu: FaultyFmu, fault: str, tmp_path: Path
-) -> None:
-    out = tmp_path / "out"
-    fmu = faulty_fmu(fault)
-    proc = _cli("run", SCENARIO, "--fmi", "3", "--fmu", str(fmu), "--out", str(out), "--no-plot")
-    assert proc.returncode == 2, proc.stderr
-    lines = proc.stderr.splitlines()
-    assert len(lines) == 1 and lines[0].startswith("unstick: error: plant (FMU) error: "), lines
-    assert_names_the_event_fault(lines[0], fault)
-    assert not out.exists() or not any(out.iterdir())  # nothing committed
