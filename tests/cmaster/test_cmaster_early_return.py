@@ -36,6 +36,7 @@ from faulty_fmu import (
     assert_names_the_fault,
 )
 from unstick.cosim.cmaster import CMaster, MasterRuns
+from unstick.fmi import fmi3
 from unstick.scenario import load_scenario
 from unstick.sweep.engine import CEngine
 from unstick.sweep.outcome import OUTCOME_COLUMNS, RunWorker, run_outcome
@@ -209,7 +210,9 @@ def test_what_the_event_rule_handles_runs_in_c_as_the_installed_plant(
     """An event iteration that settles at the last call the rule allows, and an event at the end
     of every full step: the FMU fails a master that skips them, and the C master's rows are the
     installed FMU's bit for bit; both engines agree."""
-    assert lib.UNSTICK_MASTER_EVENT_ITERATION_LIMIT == EVENT_ITERATION_LIMIT == 10
+    # the bound of docs/spec.md in both masters (the test FMU settles at its last call)
+    assert lib.UNSTICK_MASTER_EVENT_ITERATION_LIMIT == fmi3.EVENT_ITERATION_LIMIT
+    assert fmi3.EVENT_ITERATION_LIMIT == EVENT_ITERATION_LIMIT == 10
     fmu = faulty_fmu(fault, start=0.0)
     rows, message = in_child(_c_rows, fmu)
     legit, _ = in_child(_c_rows, None)
