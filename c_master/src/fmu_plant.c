@@ -368,42 +368,72 @@ static int event_rule(unstick_master_t *m, const char *call, const char *when, c
                       len, name, when, master_time_text(a, sizeof a, t), output, why);
 }
 
+/* The fmi3UpdateDiscreteStates outputs the event rule reads. */
+typedef struct {
+    fmi3Boolean again; /* discreteStatesNeedUpdate */
+    fmi3Boolean terminate;
+    fmi3Boolean timed; /* nextEventTimeDefined */
+    fmi3Float64 next;  /* nextEventTime */
+} update_out_t;
+
+static const char update_name[] = "fmi3UpdateDiscreteStates";
+
+static int update(unstick_master_t *m, update_out_t *out)
+{
+    fmi3Boolean nominals = fmi3False, values = fmi3False;
+    out->again = fmi3False;
+    out->terminate = fmi3False;
+    out->timed = fmi3False;
+    out->next = 0.0;
+    CALL(update_name, m->f3.UpdateDiscreteStates(m->instance, &out->again, &out->terminate,
+                                                 &nominals, &values, &out->timed, &out->next));
+    return UNSTICK_MASTER_OK;
+}
+
+/* The rest of the event iteration at t after an update that returned *out: more updates until
+ * one settles (UNSTICK_MASTER_EVENT_ITERATION_LIMIT in all), or the refusal. */
+static int event_iteration(unstick_master_t *m, const double t, update_out_t *out)
+{
+    char b[32], output[96];
+    int calls;
+    for (calls = 1; calls <= UNSTICK_MASTER_EVENT_ITERATION_LIMIT; ++calls) {
+        if (out->terminate)
+            return event_rule(m, update_name, "at", t, "terminateSimulation=true",
+                              "a run has no early end");
+        if (out->timed) {
+            (void)snprintf(output, sizeof output, "nextEventTimeDefined=true (nextEventTime=%s)",
+                           master_time_text(b, sizeof b, out->next));
+            return event_rule(m, update_name, "at", t, output,
+                              "the loop schedules no time events");
+        }
+        if (!out->again)
+            return UNSTICK_MASTER_OK;
+        if (calls < UNSTICK_MASTER_EVENT_ITERATION_LIMIT) {
+            const int rc = update(m, out);
+            if (rc != UNSTICK_MASTER_OK)
+                return rc;
+        }
+    }
+    (void)snprintf(output, sizeof output, "discreteStatesNeedUpdate=true %d times in a row",
+                   UNSTICK_MASTER_EVENT_ITERATION_LIMIT);
+    return event_rule(m, update_name, "at", t, output, "an event iteration that does not settle");
+}
+
 /* Event Mode at t left by the event rule: fmi3UpdateDiscreteStates until discreteStatesNeedUpdate
  * is false (at most UNSTICK_MASTER_EVENT_ITERATION_LIMIT calls), terminateSimulation and
- * nextEventTimeDefined refused; then fmi3EnterStepMode. */
+ * nextEventTimeDefined refused; then fmi3EnterStepMode. Our FMU's single update with nothing set
+ * is the fast path. */
 static int leave_event_mode(unstick_master_t *m, const double t)
 {
-    void *const inst = m->instance;
-    static const char update[] = "fmi3UpdateDiscreteStates";
-    int k;
-    for (k = 0; k < UNSTICK_MASTER_EVENT_ITERATION_LIMIT; ++k) {
-        fmi3Boolean again = fmi3False, terminate = fmi3False, nominals = fmi3False;
-        fmi3Boolean values = fmi3False;
-        fmi3Boolean timed = fmi3False;
-        fmi3Float64 next = 0.0;
-        CALL(update, m->f3.UpdateDiscreteStates(inst, &again, &terminate, &nominals, &values,
-                                                &timed, &next));
-        if (terminate)
-            return event_rule(m, update, "at", t, "terminateSimulation=true",
-                              "a run has no early end");
-        if (timed) {
-            char b[32], output[96];
-            (void)snprintf(output, sizeof output, "nextEventTimeDefined=true (nextEventTime=%s)",
-                           master_time_text(b, sizeof b, next));
-            return event_rule(m, update, "at", t, output, "the loop schedules no time events");
-        }
-        if (!again) {
-            CALL("fmi3EnterStepMode", m->f3.EnterStepMode(inst));
-            m->event_mode = 0;
-            return UNSTICK_MASTER_OK;
-        }
-    }
-    {
-        char output[96];
-        (void)snprintf(output, sizeof output, "discreteStatesNeedUpdate=true %d times in a row",
-                       UNSTICK_MASTER_EVENT_ITERATION_LIMIT);
-        return event_rule(m, update, "at", t, output, "an event iteration that does not settle");
-    }
+    update_out_t out;
+    int rc = update(m, &out);
+    if (rc == UNSTICK_MASTER_OK && (out.again || out.terminate || out.timed))
+        rc = event_iteration(m, t, &out);
+    if (rc != UNSTICK_MASTER_OK)
+        return rc;
+    CALL("fmi3EnterStepMode", m->f3.EnterStepMode(m->instance));
+    m->event_mode = 0;
+    return UNSTICK_MASTER_OK;
 }
 
 /* ---- the hot path -------------------------------------------------------------------------- */

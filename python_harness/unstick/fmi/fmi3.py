@@ -145,39 +145,34 @@ class Fmi3Calls(FmiCalls):
     def _leave_event_mode(self, t: float) -> None:
         """Event Mode at ``t`` left by the event rule (docs/spec.md §7): fmi3UpdateDiscreteStates
         until discreteStatesNeedUpdate is false, at most EVENT_ITERATION_LIMIT times, refusing
-        terminateSimulation and nextEventTimeDefined; then fmi3EnterStepMode."""
-        for _ in range(EVENT_ITERATION_LIMIT):
-            again, terminate, _nominals, _values, timed, next_time = self.call(
-                "updateDiscreteStates", lambda f: f.updateDiscreteStates()
-            )
-            if terminate:
-                raise event_rule(
-                    "fmi3UpdateDiscreteStates",
-                    self.fmu.modelIdentifier,
-                    f"at t={time_text(t)}",
-                    "terminateSimulation=true",
-                    "a run has no early end",
-                )
-            if timed:
-                raise event_rule(
-                    "fmi3UpdateDiscreteStates",
-                    self.fmu.modelIdentifier,
-                    f"at t={time_text(t)}",
-                    f"nextEventTimeDefined=true (nextEventTime={time_text(next_time)})",
-                    "the loop schedules no time events",
-                )
-            if not again:
-                break
-        else:
-            raise event_rule(
-                "fmi3UpdateDiscreteStates",
-                self.fmu.modelIdentifier,
-                f"at t={time_text(t)}",
-                f"discreteStatesNeedUpdate=true {EVENT_ITERATION_LIMIT} times in a row",
-                "an event iteration that does not settle",
-            )
+        terminateSimulation and nextEventTimeDefined; then fmi3EnterStepMode. Our FMU's single
+        update with nothing set is the fast path."""
+        out = self.call("updateDiscreteStates", lambda f: f.updateDiscreteStates())
+        if out[0] or out[1] or out[4]:  # discreteStatesNeedUpdate, terminate-, nextEventTimeDefined
+            self._event_iteration(t, out)
         self.call("enterStepMode", lambda f: f.enterStepMode())
         self.event_mode = False
+
+    def _event_iteration(self, t: float, out: tuple[Any, ...]) -> None:
+        """The rest of the event iteration at ``t`` after an update that returned ``out``: more
+        updates until one settles (EVENT_ITERATION_LIMIT in all), or the refusal."""
+        fmu = self.fmu.modelIdentifier
+        for calls in range(1, EVENT_ITERATION_LIMIT + 1):
+            again, terminate, _nominals, _values, timed, next_time = out
+            if terminate:
+                output, why = "terminateSimulation=true", "a run has no early end"
+            elif timed:
+                output = f"nextEventTimeDefined=true (nextEventTime={time_text(next_time)})"
+                why = "the loop schedules no time events"
+            elif not again:
+                return
+            elif calls < EVENT_ITERATION_LIMIT:
+                out = self.call("updateDiscreteStates", lambda f: f.updateDiscreteStates())
+                continue
+            else:
+                output = f"discreteStatesNeedUpdate=true {calls} times in a row"
+                why = "an event iteration that does not settle"
+            raise event_rule("fmi3UpdateDiscreteStates", fmu, f"at t={time_text(t)}", output, why)
 
     # -- the hot path -----------------------------------------------------------------------
     def step(self, t: float, h: float) -> bool:
