@@ -13,18 +13,22 @@ import sys
 import zipfile
 from pathlib import Path
 
-import fmpy
 import pytest
 from unstick.cosim.cmaster import CMaster, MasterError
 from unstick.cosim.session import RunSession
 from unstick.errors import UserError
 from unstick.fmi import fmu_path
+from unstick.fmi.foreign import check_plant_fmu
 from unstick.scenario import load_scenario
 from unstick.sweep.parse import sweep_from_dict
 
 
 def _rewrite(
-    src: Path, dst: Path, *, drop: str = "", xml: tuple[tuple[str, str], ...] = ()
+    src: Path,
+    dst: Path,
+    *,
+    drop: str | tuple[str, ...] = (),
+    xml: tuple[tuple[str, str], ...] = (),
 ) -> Path:
     """A copy of the FMU ``src`` without the members starting with ``drop`` and with the
     substitutions ``xml`` (regular expressions, every match) in its modelDescription.xml."""
@@ -47,13 +51,12 @@ def _rewrite(
 
 def _bad(kind: str, fmi: int, tmp: Path) -> Path:
     src = fmu_path(fmi)
-    folder = fmpy.platform if fmi == 2 else fmpy.platform_tuple
     if kind == "model-exchange only":
         # the CoSimulation element made a ModelExchange one with the same model identifier
         me = (r'<CoSimulation\b[^>]*?(modelIdentifier="[^"]+")[^>]*?(/?)>', r"<ModelExchange \1\2>")
         return _rewrite(src, tmp / "me.fmu", xml=(me, (r"</CoSimulation>", "</ModelExchange>")))
-    if kind == "no binary for this platform":
-        return _rewrite(src, tmp / "nobin.fmu", drop=f"binaries/{folder}/")
+    if kind == "no binary for this platform":  # (a source FMU: binaries for none)
+        return _rewrite(src, tmp / "nobin.fmu", drop="binaries/")
     if kind == "a variable missing":
         return _rewrite(src, tmp / "novel.fmu", xml=((r'name="v"', 'name="velocity"'),))
     if kind == "a directory":
@@ -113,3 +116,28 @@ def test_the_installed_plant_passes_the_check(tmp_path: Path) -> None:
         copy = _rewrite(fmu_path(fmi), tmp_path / f"copy{fmi}.fmu")
         session = RunSession(load_scenario("paper-spring"), "sil", fmi=fmi, fmu=copy)
         assert session.fmu == copy.resolve()
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_the_check_looks_where_the_loops_load_the_binary(
+    tmp_path: Path, fmi: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """On Linux/aarch64 fmpy names FMI 2.0's folder linux64 (system + pointer width: x86-64's);
+    the loops load binaries/aarch64-linux there (docs/spec.md §4 "Platforms"), and so does the
+    check. Here fmpy's platform is set to aarch64's and the FMU keeps one binary folder."""
+    with zipfile.ZipFile(fmu_path(fmi)) as z:
+        folders = {n.split("/")[1] for n in z.namelist() if n.startswith("binaries/")}
+    assert "aarch64-linux" in folders  # CI builds every platform (UNSTICK_FMU_PLATFORMS=all)
+    x86 = "linux64" if fmi == 2 else "x86_64-linux"
+    only_arm = _rewrite(fmu_path(fmi), tmp_path / "arm.fmu", drop=_other(folders, "aarch64-linux"))
+    only_x86 = _rewrite(fmu_path(fmi), tmp_path / "x86.fmu", drop=_other(folders, x86))
+    monkeypatch.setattr("fmpy.platform_tuple", "aarch64-linux")
+    assert check_plant_fmu(only_arm, fmi) == only_arm.resolve()
+    with pytest.raises(
+        UserError, match=re.escape("no binary for this platform (binaries/aarch64-linux/")
+    ):
+        check_plant_fmu(only_x86, fmi)
+
+
+def _other(folders: set[str], keep: str) -> tuple[str, ...]:
+    return tuple(f"binaries/{f}/" for f in sorted(folders) if f != keep)

@@ -4,13 +4,16 @@ what cannot run is one line naming the file, not an error of the first FMI call.
 
 from __future__ import annotations
 
+import functools
 import zipfile
-from pathlib import Path
+from pathlib import Path, PurePath
 
 import fmpy
 from fmpy import read_model_description
 
 from unstick.errors import UserError, quote
+from unstick.fmi import fmi2, fmi3
+from unstick.fmi.cache import file_sha256
 from unstick.fmi.installed import model_description
 
 #: Causalities of the installed plant's variables that a replacement must declare by name and
@@ -29,6 +32,15 @@ def check_plant_fmu(path: Path, fmi_version: int) -> Path:
         raise UserError(f"plant FMU {name}: no such file")
     if not path.is_file():
         raise UserError(f"plant FMU {name}: not a file")
+    # once per file and version in a process (a sweep's Python engine opens a session per run)
+    _check(str(path), fmi_version, file_sha256(path))
+    return path.resolve()
+
+
+@functools.lru_cache(maxsize=64)
+def _check(where: str, fmi_version: int, digest: str) -> None:
+    """check_plant_fmu's archive checks for the file at ``where`` with these bytes."""
+    path, name = Path(where), quote(where, 120)
     try:
         md = read_model_description(str(path))
     except Exception as exc:  # fmpy's reader raises what the zip and XML parsers raise
@@ -37,8 +49,10 @@ def check_plant_fmu(path: Path, fmi_version: int) -> Path:
         raise UserError(f"plant FMU {name}: an FMI {md.fmiVersion} FMU, not FMI {fmi_version}")
     if md.coSimulation is None:
         raise UserError(f"plant FMU {name}: it has no Co-Simulation interface")
-    folder = fmpy.platform if fmi_version == 2 else fmpy.platform_tuple
-    library = f"binaries/{folder}/{md.coSimulation.modelIdentifier}{fmpy.sharedLibraryExtension}"
+    # the binary the loops load (fmi2/fmi3.library_path: FMI 2.0's folder names, FMI 3.0's tuples)
+    calls = fmi2 if fmi_version == 2 else fmi3
+    mid = md.coSimulation.modelIdentifier
+    library = PurePath(calls.library_path("", mid, fmpy.platform_tuple)).as_posix()
     with zipfile.ZipFile(path) as archive:
         if library not in archive.namelist():
             raise UserError(f"plant FMU {name}: no binary for this platform ({library})")
@@ -54,7 +68,6 @@ def check_plant_fmu(path: Path, fmi_version: int) -> Path:
             f"plant FMU {name}: the plant's variables {', '.join(missing[:6])}"
             f"{' …' if len(missing) > 6 else ''} are missing or of another type"
         )
-    return path.resolve()
 
 
 __all__ = ["check_plant_fmu"]
