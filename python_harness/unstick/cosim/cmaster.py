@@ -173,13 +173,9 @@ class CMaster:
         if event_driven and fmi != 3:
             raise MasterError("the event-driven master needs the FMI 3.0 FMU (fmi=3)")
         self.fmi, self.event_driven = fmi, event_driven
+        # a user's FMU passed check_plant_fmu in _binary (its version and the plant's variables,
+        # _ROLES among them); the installed one is the plant
         extracted, library, resources = _binary(fmi, fmu)
-        version = extracted.md.fmiVersion
-        if int(version.split(".")[0]) != fmi:
-            raise MasterError(f"C master: {fmu} is an FMI {version} FMU, not FMI {fmi}")
-        missing = [role for role in _ROLES if role not in extracted.vr]
-        if missing:
-            raise MasterError(f"C master: {fmu} has no variable {', '.join(missing)}")
         self._vr = extracted.vr
         self._master = _ffi.new("unstick_master_t *")
         spec = _ffi.new("unstick_master_spec_t *")
